@@ -48,8 +48,13 @@ def _n_modes(S0_over_a0: float, n_modes: int | None) -> int:
 
 
 def depth_ratio_bounded(tau, H_over_a0: float = math.inf, S0_over_a0: float = 10.0, *,
-                        base: str = "free-slip", n_modes: int | None = None) -> np.ndarray:
-    """Depth on the axis over b0, measured from the initial free surface, at τ = γt/(η a0).
+                        base: str = "free-slip", n_modes: int | None = None,
+                        datum: str = "initial") -> np.ndarray:
+    """Depth on the axis over b0 at τ = γt/(η a0), with a free-slip wall at S0.
+
+    ``datum="initial"`` measures it from the initial free surface (it tends to c0 > 0);
+    ``datum="wall"`` from the current surface at the wall (it tends to 0), the datum of the
+    nonlinear level.
 
     Parameters
     ----------
@@ -67,13 +72,22 @@ def depth_ratio_bounded(tau, H_over_a0: float = math.inf, S0_over_a0: float = 10
         raise PlgafitError(f"the wall (S0/a0 = {S0_over_a0}) must lie outside the pore")
     c0, c, rate = _modes(float(S0_over_a0), float(H_over_a0), base,
                          _n_modes(S0_over_a0, n_modes))
-    out = c0 + np.exp(-np.outer(tau, rate)) @ c
+    if datum not in ("initial", "wall"):
+        raise PlgafitError(f"datum must be 'initial' or 'wall', not {datum!r}")
+    if datum == "wall":
+        from scipy.special import j0, jn_zeros
+
+        k = jn_zeros(1, c.size) / S0_over_a0
+        out = np.exp(-np.outer(tau, rate)) @ (c * (1.0 - j0(k * S0_over_a0)))
+    else:
+        out = c0 + np.exp(-np.outer(tau, rate)) @ c
     out[tau == 0] = 1.0
     return out
 
 
 def healing_times_bounded(fractions, H_over_a0: float = math.inf, S0_over_a0: float = 10.0, *,
-                          base: str = "free-slip", n_modes: int | None = None) -> np.ndarray:
+                          base: str = "free-slip", n_modes: int | None = None,
+                          datum: str = "initial") -> np.ndarray:
     """τ at which the depth ratio falls to 1 − fraction (first crossing), with the wall."""
     from scipy.optimize import brentq
 
@@ -82,13 +96,13 @@ def healing_times_bounded(fractions, H_over_a0: float = math.inf, S0_over_a0: fl
         target = 1.0 - f
         c0 = _modes(float(S0_over_a0), float(H_over_a0), base,
                     _n_modes(S0_over_a0, n_modes))[0]
-        if target <= c0:
+        if datum == "initial" and target <= c0:
             raise PlgafitError(f"healing fraction {f:g} is never reached with a wall at "
                                f"S0 = {S0_over_a0:g} a0: the depth tends to {c0:.4g} b0")
 
         def g(t, target=target):
             return float(depth_ratio_bounded([t], H_over_a0, S0_over_a0, base=base,
-                                             n_modes=n_modes)[0]) - target
+                                             n_modes=n_modes, datum=datum)[0]) - target
 
         hi = 1.0
         while g(hi) > 0:

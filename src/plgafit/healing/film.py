@@ -1,0 +1,685 @@
+"""The ``nonlinear`` level: a surface pore in a film, by an axisymmetric boundary-integral method.
+
+The full free-boundary problem of PHYSICS.md §3 (paper §1.2.2, Fig. 2): incompressible Stokes
+flow of a Newtonian film on a free-slip substrate, inside a free-slip wall at r = S0 (the
+paper's outer boundary, S0 = 10 a0 by default), driven by the Young-Laplace traction
+γ(κ1 + κ2) on the free surface. Everything here is dimensionless, γ = η = 1: lengths are in
+units of ℓ = max(a0, b0), velocities in γ/η and time is the reduced time ξ = ∫ γ/η dt in
+units of ℓ.
+
+Formulation
+-----------
+The free-slip substrate z = 0 is a symmetry plane, so the film and its mirror image form one
+closed body bounded by the free surface Γ, the wall W and their images. For x0 on that
+boundary, with n the unit normal into the liquid and f = σ·n,
+
+    ∫ G(x, x0)·f dS = ∫ u·T(x, x0)·n dS − (∫ T⁰(x, x0)·n dS) u(x0),
+
+the boundary-integral equation with the free term written through the rigid-motion identity
+∮ T·n dS = 8π c(x0), so it holds at the corner where Γ meets W as well as on smooth parts.
+The kernels are the ring-integrated Stokeslet and stresslet of :mod:`plgafit.healing._ring`;
+the image carries the mirrored density (u_z, f_z change sign). On Γ, f = γ(∇·n) n is known
+and u is unknown; on W, u_r = 0 and f_z = 0 are known, and u_z and f_r are unknown. Rigid
+motions, the null space of this interior problem, are excluded by the symmetries.
+
+With free slip on the substrate and the wall the liquid volume is conserved exactly, and the
+far surface sinks by about V0/(π S0²) as the pore fills. The depth is measured on the axis
+from the surface at the wall, so it tends to zero (HEALING_NUMERICS.md: say which datum);
+:func:`plgafit.healing.bounded.depth_ratio_bounded` with ``datum="wall"`` is the small-slope
+limit of the same quantity.
+
+Discretisation
+--------------
+- The generating curve is a quintic interpolating spline through the nodes, in the chord
+  parameter, extended by symmetry across the axis (r odd, z even) and across the wall (the
+  surface meets a free-slip wall at a right angle): the curvature is continuous, so there
+  are no panel kinks (HEALING_NUMERICS.md, first trap). The unknown fields are quintic
+  splines of their nodal values with the matching parities.
+- Collocation at the nodes. Gauss-Legendre points on every element; for the elements near a
+  target (closer than twice their length) a 12-point rule, graded as x = u⁴ towards the
+  target when the target is an end of the element, which integrates the log singularity.
+- Nodes are placed by equidistribution of a spacing field: the base spacing ℓ/n at the pore,
+  growing by ε = 4/n per unit length beyond the rim, at most α/|κ_m| with α = 4/n rad where
+  the meridional curvature κ_m is large, at most the distance to the substrate image and
+  half the ring radius on a steep wall. The nodes move with the normal velocity and are
+  placed afresh when the spacing drifts from the field by more than 50 %: Stokes flow has no
+  memory, so remeshing transfers only the geometry (HEALING_NUMERICS.md).
+- Time: the capillary operator is stiff (its spectrum reaches ≈ 1.5 γ/(η h_min)), which
+  limits an explicit step to dt ~ η h/γ (HEALING_NUMERICS.md). The second-order
+  Runge-Kutta-Chebyshev method takes as many stages as the square root of the stiffness
+  needs, with error control on the node positions; the healing fractions are located as
+  events on the cubic Hermite interpolant of the depth.
+- The rim: the ideal half-ellipsoid has a right-angled edge at r = a0, whose curvature is a
+  line force. It is rounded by a circular fillet tangent to the pore wall and to the flat
+  surface, of radius ``fillet`` a0 (default 0.03 a0, within the 0.025-0.05 a0 of
+  HEALING_NUMERICS.md); the tests measure its effect on the healing times.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.interpolate import BSpline, make_interp_spline
+from scipy.optimize import brentq
+from scipy.sparse import csr_matrix
+
+from plgafit.errors import FitError, UsageError
+from plgafit.healing._ring import ring_kernels
+
+__all__ = ["FilmRun", "Resolution", "simulate", "solve_velocity"]
+
+log = logging.getLogger(__name__)
+
+_EXT = 6                       # spline nodes added across the axis and past the far end
+_NG = 6                        # Gauss-Legendre points per element, far rule
+_NNEAR = 12                    # points per element on the near elements
+_GRADE = 4                     # x = u^p grading towards the target node
+_GX, _GW = np.polynomial.legendre.leggauss(_NG)
+_GX, _GW = 0.5 * (_GX + 1.0), 0.5 * _GW
+_NX, _NW = np.polynomial.legendre.leggauss(_NNEAR)
+_NX, _NW = 0.5 * (_NX + 1.0), 0.5 * _NW
+_SX, _SW = _NX**_GRADE, _NW * _GRADE * _NX ** (_GRADE - 1)  # graded: singular at u = 0
+
+
+# --------------------------------------------------------------------------------------------
+# geometry
+
+
+def _identity_spline(t_ext: np.ndarray, rows: np.ndarray):
+    """Quintic spline of the node-to-extended-node map: its coefficients map node values."""
+    return make_interp_spline(t_ext, rows, k=5)
+
+
+@dataclass
+class _Surface:
+    """The free surface from the axis (node 0) to the wall (last node, r = S0)."""
+
+    r: np.ndarray
+    z: np.ndarray
+    S0: float
+
+    def __post_init__(self) -> None:
+        r, z, S0 = self.r, self.z, self.S0
+        dt = np.hypot(np.diff(r), np.diff(z))
+        self.t = np.concatenate([[0.0], np.cumsum(dt)])
+        t = self.t
+        n = t.size
+        m = min(_EXT, n - 1)
+        # mirror across the axis (r odd, z even) and across the wall (r − S0 odd, z even)
+        left, right = slice(m, 0, -1), slice(n - 2, n - 2 - m, -1)
+        t_ext = np.concatenate([-t[left], t, 2.0 * t[-1] - t[right]])
+        r_ext = np.concatenate([-r[left], r, 2.0 * S0 - r[right]])
+        z_ext = np.concatenate([z[left], z, z[right]])
+        self.geom = make_interp_spline(t_ext, np.stack([r_ext, z_ext], axis=-1), k=5)
+        self._t_ext = t_ext
+        self._rows = (np.eye(n)[left], np.eye(n), np.eye(n)[right])
+
+    def fields(self):
+        """Identity splines of u_z (even at both ends) and u_r (odd at both ends)."""
+        lo, mid, hi = self._rows
+        return (_identity_spline(self._t_ext, np.vstack([lo, mid, hi])),
+                _identity_spline(self._t_ext, np.vstack([-lo, mid, -hi])))
+
+    def at(self, tq: np.ndarray) -> dict:
+        """Position, unit normal into the liquid, ∇·n, meridional curvature and |dx/dt|."""
+        p, d1, d2 = self.geom(tq), self.geom(tq, 1), self.geom(tq, 2)
+        r, z = p[..., 0], p[..., 1]
+        r1, z1, r2, z2 = d1[..., 0], d1[..., 1], d2[..., 0], d2[..., 1]
+        jac = np.hypot(r1, z1)
+        nz, nr = -r1 / jac, z1 / jac
+        km = (z2 * r1 - r2 * z1) / jac**3
+        with np.errstate(invalid="ignore", divide="ignore"):
+            az = np.where(r > 1e-12 * (1.0 + np.abs(z)), nr / r, km)
+        return {"r": r, "z": z, "nz": nz, "nr": nr, "kappa": km + az, "km": km, "jac": jac}
+
+    def volume(self) -> float:
+        """Liquid volume under the surface, ∫ z d(πr²), by Gauss-Legendre on the spline."""
+        t = self.t
+        tq = (t[:-1, None] + np.diff(t)[:, None] * _GX[None, :]).ravel()
+        wq = (np.diff(t)[:, None] * _GW[None, :]).ravel()
+        p, d1 = self.geom(tq), self.geom(tq, 1)
+        return float(np.sum(2.0 * np.pi * p[:, 1] * p[:, 0] * d1[:, 0] * wq))
+
+
+@dataclass
+class _Wall:
+    """The free-slip wall r = S0 from the corner (node 0, z = z_c) down to the substrate."""
+
+    z: np.ndarray
+    S0: float
+
+    def __post_init__(self) -> None:
+        self.t = self.z[0] - self.z
+        t = self.t
+        n = t.size
+        m = min(_EXT, n - 1)
+        hi = slice(n - 2, n - 2 - m, -1)       # mirror across the substrate
+        self._t_ext = np.concatenate([t, 2.0 * t[-1] - t[hi]])
+        self._rows = (np.eye(n), np.eye(n)[hi])
+
+    def fields(self):
+        """Identity splines of u_z (odd across the substrate) and f_r (even)."""
+        mid, hi = self._rows
+        return (_identity_spline(self._t_ext, np.vstack([mid, -hi])),
+                _identity_spline(self._t_ext, np.vstack([mid, hi])))
+
+    def at(self, tq: np.ndarray) -> dict:
+        one = np.ones_like(tq)
+        return {"r": self.S0 * one, "z": self.z[0] - tq, "nz": 0.0 * one, "nr": -one,
+                "kappa": 0.0 * one, "km": 0.0 * one, "jac": one}
+
+
+def _wall_nodes(z_c: float, h_corner: float, h_max: float, eps: float) -> np.ndarray:
+    """Wall nodes from the corner down: the corner spacing, growing by ε per unit length."""
+    s = np.linspace(0.0, z_c, 400)
+    h = np.minimum(h_corner + eps * s, h_max)
+    t = _place(s, h)
+    if t.size < 6:
+        t = np.linspace(0.0, z_c, 6)
+    return z_c - t
+
+
+def _near_rule(kind: np.ndarray):
+    """Points and weights on (0, 1) for each near pair: 0 plain, 1 graded to 0, 2 graded to 1."""
+    x = np.where(kind[:, None] == 0, _NX[None, :],
+                 np.where(kind[:, None] == 1, _SX[None, :], 1.0 - _SX[None, :]))
+    w = np.where(kind[:, None] == 0, _NW[None, :], _SW[None, :])
+    return x, w
+
+
+def _piece_operator(x0, s0, piece, fields, signs, single_layer_field: int | None):
+    """Everything one boundary piece contributes to the equations at the targets (x0, s0).
+
+    Returns the known single-layer sums (2, P) (the capillary traction, surface only), the
+    blocks (2, P, N) acting on each of the piece's node fields, and the constant-density sums
+    ∫ T0 (2, 2, P) of the rigid-motion identity.
+    """
+    t = piece.t
+    ta, tb = t[:-1], t[1:]
+    P = x0.size
+    ga, gb, gm = piece.at(ta), piece.at(tb), piece.at(0.5 * (ta + tb))
+    length = np.hypot(gb["r"] - ga["r"], gb["z"] - ga["z"])
+
+    def dist(g):
+        return np.hypot(x0[:, None] - g["z"][None, :], s0[:, None] - g["r"][None, :])
+
+    da, db, dm = dist(ga), dist(gb), dist(gm)
+    tiny = 1e-10 * (1.0 + np.abs(length))
+    near = np.minimum(np.minimum(da, db), dm) < 2.0 * length[None, :]
+    kind = np.where(da < tiny[None, :], 1, np.where(db < tiny[None, :], 2, 0))
+
+    out_sl = np.zeros((2, P))
+    out_f = [np.zeros((2, P, t.size)) for _ in fields]
+    out_t0 = np.zeros((2, 2, P))
+
+    def add(ti, tq, w, rows):
+        """Accumulate source points tq (weights w) for target rows; rows None = all."""
+        g = piece.at(tq)
+        w = w * g["jac"]
+        ring = w * g["r"]
+        if rows is None:
+            xx, ss = x0[:, None], s0[:, None]
+            gg = {k: v[None, :] if v.ndim == 1 else v for k, v in g.items()}
+        else:
+            xx, ss, gg = x0[rows], s0[rows], g
+        M, T, T0 = ring_kernels(xx, ss, gg["z"], gg["r"], gg["nz"], gg["nr"],
+                                constant_density=True)
+        Mi, Ti, T0i = ring_kernels(xx, ss, -gg["z"], gg["r"], -gg["nz"], gg["nr"],
+                                   constant_density=True)
+        contrib_t0 = (T0 + T0i) * ring
+        contrib_sl = None
+        if single_layer_field is None:
+            fz = g["kappa"] * g["nz"] * ring
+            fr = g["kappa"] * g["nr"] * ring
+            contrib_sl = np.stack([(M[j, 0] - Mi[j, 0]) * fz + (M[j, 1] + Mi[j, 1]) * fr
+                                   for j in range(2)])
+        blocks = []
+        for fi, (sign, comp) in enumerate(signs):
+            if single_layer_field is not None and fi == single_layer_field:
+                k = -(M[:, comp] + sign * Mi[:, comp]) * ring
+            else:
+                k = (T[:, comp] + sign * Ti[:, comp]) * ring
+            blocks.append(k)
+        B = BSpline.design_matrix(np.asarray(tq).ravel(), fields[0].t, fields[0].k)
+        if rows is None:
+            if contrib_sl is not None:
+                out_sl[:] += contrib_sl.sum(axis=-1)
+            out_t0[:] += contrib_t0.sum(axis=-1)
+            for fi, k in enumerate(blocks):
+                kb = np.stack([(B.T @ k[j].T).T for j in range(2)])
+                out_f[fi][:] += kb @ fields[fi].c
+        else:
+            if contrib_sl is not None:
+                np.add.at(out_sl, (slice(None), ti), contrib_sl.reshape(2, -1))
+            for a in range(2):
+                for b_ in range(2):
+                    np.add.at(out_t0[a, b_], ti, contrib_t0[a, b_].ravel())
+            S = csr_matrix((np.ones(ti.size), (ti, np.arange(ti.size))), shape=(P, ti.size))
+            for fi, k in enumerate(blocks):
+                for j in range(2):
+                    kb = (S.multiply(k[j].ravel()[None, :]).tocsr() @ B).toarray()
+                    out_f[fi][j] += kb @ fields[fi].c
+
+    # far rule on every element, masked where the pair is near
+    tq = (ta[:, None] + (tb - ta)[:, None] * _GX[None, :]).ravel()
+    wq = ((tb - ta)[:, None] * _GW[None, :]).ravel()
+    mask = np.repeat(~near, _NG, axis=1)
+    add(None, tq, np.where(mask, wq[None, :], 0.0), None)
+    # near pairs: a finer rule, graded towards the target where it is an end of the element
+    ip, ie = np.nonzero(near)
+    if ip.size:
+        x, w = _near_rule(kind[ip, ie])
+        tn = ta[ie][:, None] + (tb - ta)[ie][:, None] * x
+        wn = (tb - ta)[ie][:, None] * w
+        ti = np.repeat(ip, x.shape[1])
+        add(ti, tn.ravel(), wn.ravel(), ti)
+    return out_sl, out_f, out_t0
+
+
+def solve_velocity(r: np.ndarray, z: np.ndarray, S0: float, wall_spacing: tuple[float, float]):
+    """The surface velocity of the capillary flow, at the nodes of a generating curve.
+
+    Parameters
+    ----------
+    r, z : ndarray, shape (N,)
+        Surface nodes from the axis (r[0] = 0) to the wall (r[-1] = S0).
+    S0 : float
+        Radius of the free-slip wall.
+    wall_spacing : (float, float)
+        Largest node spacing on the wall and its growth per unit length away from the corner.
+
+    Returns
+    -------
+    u : ndarray, shape (2, N)
+        (u_z, u_r) at the nodes, γ = η = 1; u_r = 0 on the axis and at the wall.
+    surface : _Surface
+        The spline of the nodes (geometry and volume).
+    """
+    surf = _Surface(r, z, S0)
+    ns = r.size
+    h_corner = float(np.hypot(r[-1] - r[-2], z[-1] - z[-2]))
+    wall = _Wall(_wall_nodes(float(z[-1]), h_corner, *wall_spacing), S0)
+    nw = wall.z.size
+    x0 = np.concatenate([z, wall.z[1:]])
+    s0 = np.concatenate([r, np.full(nw - 1, S0)])
+    sl, (dz_s, dr_s), t0_s = _piece_operator(x0, s0, surf, surf.fields(), ((-1.0, 0), (1.0, 1)),
+                                             None)
+    _, (dz_w, df_w), t0_w = _piece_operator(x0, s0, wall, wall.fields(), ((-1.0, 0), (1.0, 1)),
+                                            1)
+    t0 = t0_s + t0_w
+    n_t = x0.size
+    # columns of the node fields: [u_z surface, u_r surface, u_z wall, f_r wall]
+    A = np.concatenate([dz_s, dr_s, dz_w, df_w], axis=2)        # (2, targets, fields)
+    tgt = np.arange(n_t)
+    col_uz = np.concatenate([np.arange(ns), 2 * ns + np.arange(1, nw)])
+    col_ur = np.arange(ns, 2 * ns)
+    for j in range(2):
+        A[j, tgt, col_uz] -= t0[j, 0]
+        A[j, tgt[:ns], col_ur] -= t0[j, 1, :ns]
+    # the corner is node ns-1 of the surface and node 0 of the wall: one u_z
+    A[:, :, ns - 1] += A[:, :, 2 * ns]
+    rows_z = np.concatenate([np.arange(ns), ns + np.arange(nw - 2)])
+    rows_r = np.concatenate([np.arange(1, ns), ns + np.arange(nw - 1)])
+    cols = np.concatenate([np.arange(ns), ns + np.arange(1, ns - 1),
+                           2 * ns + np.arange(1, nw - 1), 2 * ns + nw + np.arange(nw)])
+    K = np.vstack([A[0][rows_z][:, cols], A[1][rows_r][:, cols]])
+    rhs = np.concatenate([sl[0][rows_z], sl[1][rows_r]])
+    x = np.linalg.solve(K, rhs)
+    u = np.zeros((2, ns))
+    u[0] = x[:ns]
+    u[1, 1:ns - 1] = x[ns:2 * ns - 2]
+    return u, surf
+
+
+# --------------------------------------------------------------------------------------------
+# initial shape and node placement
+
+
+@dataclass(frozen=True)
+class Resolution:
+    """Discretisation parameters of the ``nonlinear`` level.
+
+    Parameters
+    ----------
+    n : int
+        Nodes per pore length ℓ = max(a0, b0) at the base spacing; ``α = 4/n`` rad per element
+        on curved parts and the growth ε = 4/n per node into the far film follow it.
+    rtol : float
+        Local error tolerance of the time stepper per step, relative to the pore depth b0 for
+        nodes at the base spacing ℓ/n, and proportionally less where the nodes are denser.
+    """
+
+    n: int = 24
+    rtol: float = 1e-4
+
+    def __post_init__(self) -> None:
+        if not (int(self.n) == self.n and 6 <= self.n <= 1000 and 0 < self.rtol < 0.1):
+            raise UsageError(f"resolution needs 6 <= n <= 1000 and 0 < rtol < 0.1, not "
+                             f"n = {self.n!r}, rtol = {self.rtol!r}")
+
+
+def _fillet_point(a: float, b: float, H: float, rho: float):
+    """Tangent points and centre of the rim fillet of radius ρ (all in the same units)."""
+    def centre(th):
+        nr, nz = math.sin(th) / a, -math.cos(th) / b
+        norm = math.hypot(nr, nz)
+        return (a * math.sin(th) + rho * nr / norm, H - b * math.cos(th) + rho * nz / norm)
+
+    th = brentq(lambda th: centre(th)[1] - (H - rho), 1e-9, 0.5 * math.pi)
+    cr, cz = centre(th)
+    return th, cr, cz
+
+
+def _initial_curve(a: float, b: float, H: float, R: float, rho: float, m: int = 4000):
+    """Dense samples (s, r, z, κ_m) of the filleted half-ellipsoid pore, and an evaluator.
+
+    Returns ``s`` (arc length of the samples) and a function mapping arc lengths to exact
+    points (r, z) on the curve (the parameter of each piece is interpolated in s, so the
+    points lie on the curve itself).
+    """
+    th_f, cr, cz = _fillet_point(a, b, H, rho) if rho > 0 else (0.5 * math.pi, a, H)
+    pieces = []
+    th = np.linspace(0.0, th_f, m)
+    pieces.append((th, lambda p: (a * np.sin(p), H - b * np.cos(p)),
+                   lambda p: a * b / (a**2 * np.cos(p) ** 2 + b**2 * np.sin(p) ** 2) ** 1.5))
+    if rho > 0:
+        # from the wall tangent point round to the top of the fillet circle
+        start = math.atan2((H - b * math.cos(th_f)) - cz, a * math.sin(th_f) - cr)
+        ph = np.linspace(start, 0.5 * math.pi, max(m // 8, 50))
+        pieces.append((ph, lambda p: (cr + rho * np.cos(p), cz + rho * np.sin(p)),
+                       lambda p: np.full_like(p, -1.0 / rho)))
+    x = np.linspace(cr, R, max(m // 4, 50))
+    pieces.append((x, lambda p: (p, np.full_like(p, H)), lambda p: np.zeros_like(p)))
+    s_all, k_all, par, off = [], [], [], 0.0
+    for i, (p, fn, kfn) in enumerate(pieces):
+        r_, z_ = fn(p)
+        s = off + np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(r_), np.diff(z_)))])
+        off = s[-1]
+        first = 1 if i else 0            # each piece starts where the last one ended
+        s_all.append(s[first:])
+        k_all.append(kfn(p)[first:])
+        par.append((s, p, fn))
+
+    def points(sq):
+        sq = np.asarray(sq, dtype=float)
+        r_out, z_out = np.empty_like(sq), np.empty_like(sq)
+        for s, p, fn in par:
+            sel = (sq >= s[0]) & (sq <= s[-1])
+            if np.any(sel):
+                r_out[sel], z_out[sel] = fn(np.interp(sq[sel], s, p))
+        return r_out, z_out
+
+    s = np.concatenate(s_all)
+    return s, np.abs(np.concatenate(k_all)), points
+
+
+def _spacing(s, r, z, nr, km_abs, ell: float, H: float, res: Resolution, s_rim: float):
+    """The target node spacing along the curve (see the module docstring)."""
+    n = res.n
+    alpha = eps = 4.0 / n
+    h = np.minimum(ell / n + eps * np.maximum(s - s_rim, 0.0), 0.5 * max(H, ell))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        h = np.minimum(h, alpha / km_abs)
+        ring = np.where(np.abs(nr) > 0.05, 0.5 * r / np.abs(nr), np.inf)
+    h = np.minimum(h, np.maximum(z, 1e-3 * ell))       # the image is 2z away
+    h = np.minimum(h, np.maximum(ring, 1e-3 * ell))    # neighbouring rings on a narrow wall
+    h = np.maximum(np.where(np.isfinite(h), h, ell / n), 1e-4 * ell)
+    return _lipschitz(s, h, eps)
+
+
+def _lipschitz(s: np.ndarray, h: np.ndarray, eps: float) -> np.ndarray:
+    """min over s' of h(s') + ε|s − s'|: a running minimum from each side."""
+    fwd = eps * s + np.minimum.accumulate(h - eps * s)
+    bwd = -eps * s + np.minimum.accumulate((h + eps * s)[::-1])[::-1]
+    return np.minimum(fwd, bwd)
+
+
+def _place(s: np.ndarray, h: np.ndarray, max_nodes: int = 5000) -> np.ndarray:
+    """Arc lengths of nodes equidistributing 1/h, the first at s[0] and the last at s[-1]."""
+    dens = np.concatenate([[0.0], np.cumsum(0.5 * (1.0 / h[1:] + 1.0 / h[:-1]) * np.diff(s))])
+    if not (np.isfinite(dens[-1]) and dens[-1] < max_nodes):
+        raise FitError(f"the surface needs more than {max_nodes} nodes: the pore shape has "
+                       "left what the nonlinear level can resolve")
+    m = max(math.ceil(dens[-1]), 8)
+    return np.interp(np.linspace(0.0, dens[-1], m + 1), dens, s)
+
+
+def _initial_nodes(a, b, H, S0, rho, res: Resolution):
+    """Nodes on the filleted half-ellipsoid, placed by the spacing field; and s at the rim."""
+    s, km, points = _initial_curve(a, b, H, S0, rho)
+    r, z = points(s)
+    nr = np.gradient(z, s)           # n_r = dz/ds along the curve
+    s_rim = float(np.interp(a + rho, r, s))
+    h = _spacing(s, r, z, nr, km, 1.0, H, res, s_rim)
+    r, z = points(_place(s, h))
+    r[0], r[-1] = 0.0, S0
+    return r, z, s_rim
+
+
+def _remesh(surf: _Surface, H: float, res: Resolution, s_rim: float, force: bool = False):
+    """New nodes on the current spline if the spacing has drifted from its field, else None."""
+    t = surf.t
+    m = 16
+    tq = np.concatenate([(t[:-1, None] + np.diff(t)[:, None] * (np.arange(m) / m)).ravel(),
+                         t[-1:]])
+    g = surf.at(tq)
+    s = np.concatenate([[0.0], np.cumsum(0.5 * (g["jac"][1:] + g["jac"][:-1]) * np.diff(tq))])
+    h = _spacing(s, g["r"], g["z"], g["nr"], np.abs(g["km"]), 1.0, H, res, s_rim)
+    s_nodes = s[::m]
+    q = np.diff(s_nodes) / np.interp(0.5 * (s_nodes[1:] + s_nodes[:-1]), s, h)
+    if not force and 0.5 < q.min() and q.max() < 1.5:
+        return None
+    p = surf.geom(np.interp(_place(s, h), s, tq))
+    r, z = p[:, 0].copy(), p[:, 1].copy()
+    r[0], r[-1] = 0.0, surf.S0
+    return r, z
+
+
+# --------------------------------------------------------------------------------------------
+# time integration
+
+
+@dataclass
+class FilmRun:
+    """The healing of one pore, in the units of the lengths given to :func:`simulate`.
+
+    ``xi`` are the reduced times ξ = ∫ γ/η dt of the accepted steps and ``depth`` the depth
+    over b0 there, measured on the axis from the free surface at the wall (which sinks by
+    about V0/(π S0²) as the pore fills, so the depth tends to zero); ``events`` holds the ξ at
+    which each requested fraction is reached and ``profiles`` the surfaces (r, z) at the
+    requested ξ. ``volume_drift`` is the largest change of the liquid volume over V0.
+    """
+
+    fractions: tuple[float, ...]
+    events: np.ndarray
+    xi: np.ndarray
+    depth: np.ndarray
+    volume_drift: float
+    profiles: dict = field(default_factory=dict)
+    steps: int = 0
+    rejected: int = 0
+    solves: int = 0
+    max_nodes: int = 0
+    remeshes: int = 0
+    stages: int = 0
+
+
+def _hermite_root(d0, d1, m0, m1, target):
+    """θ in [0, 1] where the cubic Hermite interpolant of (d0, m0), (d1, m1) equals target."""
+    def herm(th):
+        return ((2 * th**3 - 3 * th**2 + 1) * d0 + (th**3 - 2 * th**2 + th) * m0
+                + (-2 * th**3 + 3 * th**2) * d1 + (th**3 - th**2) * m1) - target
+    if herm(0.0) <= 0.0:
+        return 0.0
+    if herm(1.0) > 0.0:              # the interpolant overshoots: fall back to linear
+        return (d0 - target) / (d0 - d1)
+    return brentq(herm, 0.0, 1.0, xtol=1e-14)
+
+
+_RHO_H = 2.0
+
+
+def _rkc_coefficients(m: int):
+    """Coefficients of the m-stage second-order Runge-Kutta-Chebyshev method (damping 2/13).
+
+    Sommeijer, Shampine & Verwer (1997): stable on the negative real axis up to about
+    0.653 m² in h·ρ, so the stage count grows as the square root of the stiffness.
+    """
+    w0 = 1.0 + (2.0 / 13.0) / m**2
+    T, dT, d2T = np.zeros(m + 1), np.zeros(m + 1), np.zeros(m + 1)
+    T[0], T[1], dT[1] = 1.0, w0, 1.0
+    for j in range(2, m + 1):
+        T[j] = 2.0 * w0 * T[j - 1] - T[j - 2]
+        dT[j] = 2.0 * T[j - 1] + 2.0 * w0 * dT[j - 1] - dT[j - 2]
+        d2T[j] = 4.0 * dT[j - 1] + 2.0 * w0 * d2T[j - 1] - d2T[j - 2]
+    w1 = dT[m] / d2T[m]
+    bj = np.empty(m + 1)
+    bj[2:] = d2T[2:] / dT[2:] ** 2
+    bj[0] = bj[1] = bj[2]
+    aj = 1.0 - bj * T
+    mu_t = np.zeros(m + 1)
+    mu, nu, gam = np.zeros(m + 1), np.zeros(m + 1), np.zeros(m + 1)
+    mu_t[1] = bj[1] * w1
+    for j in range(2, m + 1):
+        mu[j] = 2.0 * w0 * bj[j] / bj[j - 1]
+        nu[j] = -bj[j] / bj[j - 2]
+        mu_t[j] = 2.0 * w1 * bj[j] / bj[j - 1]
+        gam[j] = -aj[j - 1] * mu_t[j]
+    return mu, nu, mu_t, gam
+
+
+def _rkc_step(f, y, f0, h: float, rho: float):
+    """One RKC step of size h for a spectral radius ρ: (y1, f(y1), its surface, stages)."""
+    m = max(2, 1 + int(math.sqrt(1.0 + 1.54 * h * rho)))
+    mu, nu, mu_t, gam = _rkc_coefficients(m)
+    y_prev, y_cur = y, y + mu_t[1] * h * f0
+    for j in range(2, m + 1):
+        fj, _ = f(y_cur)
+        y_next = ((1.0 - mu[j] - nu[j]) * y + mu[j] * y_cur + nu[j] * y_prev
+                  + mu_t[j] * h * fj + gam[j] * h * f0)
+        y_prev, y_cur = y_cur, y_next
+    f1, surf1 = f(y_cur)
+    return y_cur, f1, surf1, m
+
+
+def simulate(a0: float, b0: float, H0: float, *, S0: float | None = None, fractions=(0.85,),
+             resolution: Resolution | None = None, fillet: float = 0.03, profiles=(),
+             xi_max: float | None = None, progress=None) -> FilmRun:
+    """Heal a half-ellipsoidal surface pore in a free-slip film, by the axisymmetric BIM.
+
+    Parameters
+    ----------
+    a0, b0, H0 : float
+        Pore half-width and depth and film thickness, in any one length unit.
+    S0 : float, optional
+        Radius of the free-slip outer wall (default 10 a0, the paper's).
+    fractions : sequence of float
+        Healing fractions to locate (0.85: the depth has fallen to 0.15 b0); the run stops
+        at the last one.
+    resolution : Resolution
+        Node density and time-step tolerance.
+    fillet : float
+        Radius of the rim fillet in units of a0 (0 is not allowed: the sharp edge is a line
+        force).
+    profiles : sequence of float
+        Reduced times ξ (in the length unit) at which to keep the surface.
+    xi_max : float, optional
+        Give up (FitError) if the last fraction is not reached by this ξ.
+    progress : callable, optional
+        Called with the fraction of the work done (0-1) after each step.
+
+    Returns
+    -------
+    FilmRun
+    """
+    res = resolution or Resolution()
+    fr = np.sort(np.asarray(fractions, dtype=float))
+    if fr.size == 0 or np.any((fr <= 0) | (fr >= 1)):
+        raise UsageError(f"healing fractions must lie in (0, 1), not {fractions!r}")
+    if not (0 < fillet <= 0.2):
+        raise UsageError(f"the fillet radius is a fraction of a0 in (0, 0.2], not {fillet!r}")
+    ell = max(a0, b0)
+    S0 = 10.0 * a0 if S0 is None else S0
+    a, b, H, S = a0 / ell, b0 / ell, H0 / ell, S0 / ell
+    if not (b < H and S > 1.5 * a):
+        raise UsageError("need b0 < H0 (the pore inside the film) and S0 > 1.5 a0")
+    rho = fillet * a
+    r, z, s_rim = _initial_nodes(a, b, H, S, rho, res)
+    wall = (0.5 * max(H, 1.0), 4.0 / res.n)
+    prof_xi = sorted(float(p) / ell for p in profiles)
+    limit = (xi_max / ell) if xi_max else 400.0 * max(1.0, a) * (1.0 + 1.0 / b)
+    stats = {"steps": 0, "rejected": 0, "solves": 0, "max_nodes": r.size, "remeshes": 0,
+             "stages": 0}
+
+    def f(y):
+        stats["solves"] += 1
+        u, surf = solve_velocity(y[0], y[1], S, wall)
+        g = surf.at(surf.t)
+        un = u[0] * g["nz"] + u[1] * g["nr"]
+        v = np.stack([un * g["nr"], un * g["nz"]])
+        v[0, 0] = v[0, -1] = 0.0          # the axis and the corner stay on their lines
+        if not np.all(np.isfinite(v)):
+            raise FitError("the nonlinear solver produced a non-finite velocity")
+        return v, surf
+
+    y = np.stack([r, z])
+    k1, surf = f(y)
+    vol0 = surf.volume()
+    V0 = 2.0 / 3.0 * math.pi * a * a * b
+    drift, xi = 0.0, 0.0
+    xs, ds = [0.0], [(y[1, -1] - y[1, 0]) / b]
+    events = np.full(fr.size, np.nan)
+    n_ev = 0
+    kept: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+    dt = 0.5 * float(np.min(np.hypot(*np.diff(y, axis=1))))
+    while n_ev < fr.size:
+        if xi > limit:
+            raise FitError(f"the pore did not reach {fr[-1]:.3g} healing by xi = "
+                           f"{limit * ell:.4g} (depth {ds[-1]:.4g} b0)")
+        nxt = next((p for p in prof_xi if p > xi * (1 + 1e-12)), None)
+        step = min(dt, nxt - xi) if nxt is not None else dt
+        gap = np.hypot(*np.diff(y, axis=1))
+        # the capillary operator is a gradient flow: real spectrum up to ≈ 1.5/h_min (power
+        # iteration on the discretised operator gives 1.47-1.52 for n = 12-24); 2/h_min bounds it
+        y1, k4, surf1, stages = _rkc_step(f, y, k1, step, _RHO_H / float(gap.min()))
+        err = 0.8 * (y - y1) + 0.4 * step * (k1 + k4)
+        # error per node against rtol × b0 × its spacing × n: rtol b0 at the base spacing,
+        # less where the nodes are denser (the fillet, a narrow tip), so no node overtakes
+        # another
+        h_node = np.minimum(np.concatenate([gap[:1], gap]), np.concatenate([gap, gap[-1:]]))
+        en = float(np.max(np.hypot(*err) / (res.rtol * res.n * b * h_node)))
+        fac = min(4.0, max(0.2, 0.8 * max(en, 1e-12) ** (-1.0 / 3.0)))
+        if en > 1.0:
+            stats["rejected"] += 1
+            dt = step * fac
+            continue
+        stats["steps"] += 1
+        d0, d1 = (y[1, -1] - y[1, 0]) / b, (y1[1, -1] - y1[1, 0]) / b
+        stats["stages"] += stages
+        m0 = step * (k1[1, -1] - k1[1, 0]) / b
+        m1 = step * (k4[1, -1] - k4[1, 0]) / b
+        while n_ev < fr.size and d1 <= 1.0 - fr[n_ev]:
+            events[n_ev] = xi + step * _hermite_root(d0, d1, m0, m1, 1.0 - fr[n_ev])
+            n_ev += 1
+        xi += step
+        y, k1, surf = y1, k4, surf1
+        xs.append(xi)
+        ds.append(d1)
+        drift = max(drift, abs(surf.volume() - vol0) / V0)
+        if nxt is not None and abs(xi - nxt) <= 1e-12 * max(1.0, nxt):
+            kept[nxt * ell] = (y[0] * ell, y[1] * ell)
+        dt = step * fac
+        if progress is not None:
+            progress(min(1.0, (1.0 - d1) / fr[-1]))
+        new = _remesh(surf, H, res, s_rim)
+        if new is not None and n_ev < fr.size:
+            y = np.stack(new)
+            stats["remeshes"] += 1
+            stats["max_nodes"] = max(stats["max_nodes"], y.shape[1])
+            k1, surf = f(y)
+    log.debug("nonlinear: %s", stats)
+    return FilmRun(fractions=tuple(fr), events=events * ell, xi=np.asarray(xs) * ell,
+                   depth=np.asarray(ds), volume_drift=drift, profiles=kept, **stats)
