@@ -263,6 +263,25 @@ def _read_history(path: str):
         raise LoaderError(path, str(exc)) from None
 
 
+class _ProgressBar:
+    """A one-line progress bar on stderr, for long nonlinear runs on a terminal."""
+
+    def __init__(self, width: int = 40) -> None:
+        self.width = width
+        self.shown = False
+
+    def __call__(self, done: float) -> None:
+        n = round(self.width * min(max(done, 0.0), 1.0))
+        sys.stderr.write(f"\r  healing [{'#' * n}{'.' * (self.width - n)}] {100 * done:5.1f} %")
+        sys.stderr.flush()
+        self.shown = True
+
+    def close(self) -> None:
+        if self.shown:
+            sys.stderr.write("\r" + " " * (self.width + 30) + "\r")
+            sys.stderr.flush()
+
+
 def _cmd_heal(args) -> int:
     from plgafit.healing import FlowLaw, PoreGeometry, TemperatureHistory, heal
 
@@ -300,11 +319,22 @@ def _cmd_heal(args) -> int:
         runs += [(T, TemperatureHistory.isothermal(T)) for T in _temperatures(args.temperature)]
     else:
         raise UsageError("give --temperature (°C) or --history FILE")
+    profile_times = []
+    if args.profile_times:
+        try:
+            profile_times = [float(x) for x in args.profile_times.split(",")]
+        except ValueError:
+            raise UsageError(f"--profile-times takes times in s such as 60,600, not "
+                             f"{args.profile_times!r}") from None
     out = []
+    bar = _ProgressBar() if sys.stderr.isatty() else None
     for T, history in runs:
-        res = heal(geometry, law, history, fractions=fractions, level=args.level)
+        res = heal(geometry, law, history, fractions=fractions, level=args.level,
+                   rtol=args.rtol, profiles=profile_times, progress=bar)
         entry = {"temperature_C": None if T is None else round(T - 273.15, 6), **res.summary()}
         out.append(entry)
+    if bar is not None:
+        bar.close()
     if args.json:
         sys.stdout.write(json.dumps(out, indent=2) + "\n")
     else:
@@ -394,6 +424,11 @@ def build_parser() -> argparse.ArgumentParser:
     sh.add_argument("--level", default="auto", choices=["auto", "sphere", "linear",
                                                         "nonlinear", "table"])
     sh.add_argument("--healed", default="0.85", help="healing fractions (default 0.85)")
+    sh.add_argument("--rtol", type=float, default=0.01,
+                    help="relative error wanted in the healing times (default 0.01): "
+                         "--level auto picks the cheapest level that meets it")
+    sh.add_argument("--profile-times", metavar="T1,T2",
+                    help="times in s at which to output the surface profile (JSON, --plot)")
     sh.add_argument("--json", action="store_true", help="print JSON, one object per history")
     sh.add_argument("--plot", metavar="FILE", help="write the healing curves to FILE (PNG)")
     sh.set_defaults(func=_cmd_heal)

@@ -92,10 +92,21 @@ def a0_over_rate(a0):
     return a0 / rate(323.15)
 
 
-def test_auto_level_refuses_deep_pores_until_the_nonlinear_level_exists():
-    g = PoreGeometry(a0=2.5e-6, b0=7e-6, H0=16e-6)  # the paper's Fig. 9 pore
-    with pytest.raises(UsageError, match="nonlinear"):
-        heal(g, DRY, TemperatureHistory.isothermal(323.15))
+def test_auto_level_picks_the_cheapest_adequate_level_and_says_why():
+    from plgafit.healing import choose_level
+
+    shallow = PoreGeometry(a0=10e-6, b0=0.1e-6, H0=50e-6)     # b0/a0 = 0.01
+    level, why = choose_level(shallow, "auto", 0.01)
+    assert level == "linear" and "small-slope error" in why
+    deep = PoreGeometry(a0=2.5e-6, b0=7e-6, H0=25e-6)         # the paper's Fig. 9 pore
+    level, why = choose_level(deep, "auto", 0.01)
+    assert level == "table" and "table covers" in why
+    level, why = choose_level(deep, "auto", 1e-4)             # tighter than the table
+    assert level == "nonlinear"
+    narrow = PoreGeometry(a0=1e-6, b0=10e-6, H0=20e-6)        # a0/b0 = 0.1: off the table
+    assert choose_level(narrow, "auto", 0.01)[0] == "nonlinear"
+    with pytest.raises(UsageError, match="free-slip"):
+        choose_level(PoreGeometry(2.5e-6, 7e-6, 25e-6, base="no-slip"), "nonlinear")
 
 
 def test_volume_and_aspect_give_the_papers_fig_9_pore():
@@ -125,7 +136,7 @@ def test_heal_cli_sphere_level_and_geometry_suffixes(capsys):
     ["heal", "--a0", "2.5um", "--b0", "1um", "--H0", "16um", "--temperature", "50"],
     ["heal", "--gamma-over-eta", "1e-9", "--a0", "bad", "--b0", "1um", "--H0", "16um",
      "--temperature", "50"],
-    ["heal", "--gamma-over-eta", "1e-9", "--a0", "2um", "--b0", "1um", "--H0", "16um",
+    ["heal", "--gamma-over-eta", "1e-9", "--a0", "1um", "--b0", "10um", "--H0", "16um",
      "--temperature", "50", "--level", "table"],
 ])
 def test_heal_cli_errors_are_one_line(argv, capsys):

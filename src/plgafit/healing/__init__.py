@@ -13,8 +13,12 @@ Levels (``level=``):
 ``linear``
     Small-slope theory by Hankel transform (:mod:`plgafit.healing.linear`): exact as
     b0/a0 → 0, for any initial profile; free-slip or no-slip base.
-``nonlinear``, ``table``
-    The full free-boundary problem and its precomputed master curves: not in this version.
+``nonlinear``
+    The full free-boundary problem by an axisymmetric boundary-integral method
+    (:mod:`plgafit.healing.film`): any slope, free-slip substrate, free-slip wall at S0.
+``table``
+    Master curves precomputed with ``nonlinear`` and interpolated
+    (:mod:`plgafit.healing.table`).
 
 The integrator reads a material card, the same contract that outside simulators get.
 """
@@ -32,9 +36,6 @@ from plgafit.healing.history import FlowLaw, TemperatureHistory
 __all__ = ["LEVELS", "FlowLaw", "HealingResult", "PoreGeometry", "TemperatureHistory", "heal"]
 
 LEVELS = ("auto", "sphere", "linear", "nonlinear", "table")
-_AVAILABLE = ("sphere", "linear")
-#: Largest b0/a0 at which the small-slope theory is used by ``level="auto"``.
-LINEAR_MAX_SLOPE = 0.05
 
 
 @dataclass(frozen=True)
@@ -94,6 +95,7 @@ class HealingResult:
     curve_t: np.ndarray = field(repr=False)
     curve_depth: np.ndarray = field(repr=False)
     notes: tuple[str, ...] = ()
+    profiles: dict = field(default_factory=dict, repr=False)
 
     def summary(self) -> dict:
         """``{"level", "reason", "healing": [...], "curve": {...}, "notes"}``."""
@@ -103,30 +105,74 @@ class HealingResult:
             "healing": [{"fraction": f, "t_s": t, "tau": tau}
                         for f, t, tau in zip(self.fractions, self.t_s, self.tau, strict=True)],
             "curve": {"t_s": self.curve_t.tolist(), "depth_ratio": self.curve_depth.tolist()},
+            **({"profiles": [{"t_s": t, "r_m": r.tolist(), "z_m": z.tolist()}
+                             for t, (r, z) in sorted(self.profiles.items())]}
+               if self.profiles else {}),
             "notes": list(self.notes),
         }
 
 
-def choose_level(geometry: PoreGeometry, level: str) -> tuple[str, str]:
-    """The level to use and why."""
+def _linear_error(geometry: PoreGeometry) -> float:
+    """Estimated relative error of the small-slope level in the 85 % healing time.
+
+    Measured against the nonlinear level (tests/healing/test_film.py): about 0.2 b0/a0 from
+    the slope and 0.1 b0/H0 from the thinning of the film under the pore.
+    """
+    return 0.2 * geometry.slope + 0.1 * geometry.b0 / geometry.H0
+
+
+def choose_level(geometry: PoreGeometry, level: str, rtol: float = 0.01) -> tuple[str, str]:
+    """The level to use and why: ``auto`` takes the cheapest one whose error is below rtol."""
     if level not in LEVELS:
         raise UsageError(f"unknown level {level!r}; expected one of {', '.join(LEVELS)}")
-    if level == "auto":
-        if geometry.slope <= LINEAR_MAX_SLOPE:
-            return "linear", (f"b0/a0 = {geometry.slope:.3g} <= {LINEAR_MAX_SLOPE}: the "
-                              "small-slope limit (its agreement with the full problem is to be "
-                              "measured against the nonlinear level, not yet in this version)")
-        raise UsageError(f"b0/a0 = {geometry.slope:.3g} needs the nonlinear level, which this "
-                         "version does not have yet; level='linear' gives the small-slope "
-                         "estimate (it ignores b0)")
-    if level not in _AVAILABLE:
-        raise UsageError(f"level {level!r} is not available in this version; use one of "
-                         f"{', '.join(_AVAILABLE)}")
-    return level, "requested"
+    if not (0 < rtol < 1):
+        raise UsageError(f"the tolerance is a relative error in (0, 1), not {rtol!r}")
+    if level != "auto":
+        if level == "nonlinear" and geometry.base != "free-slip":
+            raise UsageError("the nonlinear level has a free-slip substrate only; "
+                             "level='linear' has the no-slip base")
+        return level, "requested"
+    lin = _linear_error(geometry)
+    if lin <= rtol or geometry.base != "free-slip":
+        why = (f"estimated small-slope error {lin:.2g} <= tolerance {rtol:g}" if lin <= rtol
+               else "no-slip base: only the small-slope level has it "
+                    f"(estimated error {lin:.2g})")
+        return "linear", why
+    from plgafit.healing import table
+
+    err = table.error_estimate(geometry)
+    if err is not None and err <= rtol:
+        return "table", (f"small-slope error {lin:.2g} > tolerance {rtol:g}; the master-curve "
+                         f"table covers a0/b0 = {1 / geometry.slope:.3g}, H0/b0 = "
+                         f"{geometry.H0 / geometry.b0:.3g} with error {err:.2g}")
+    why = "outside the table" if err is None else f"table error {err:.2g} > tolerance"
+    return "nonlinear", (f"small-slope error {lin:.2g} > tolerance {rtol:g}, {why}: "
+                         "the full free-boundary problem")
+
+
+def _nonlinear(geometry: PoreGeometry, fractions: tuple[float, ...], rtol: float,
+               profile_xi: tuple[float, ...], progress):
+    """The nonlinear run of one geometry, cached: every temperature history reuses it."""
+    from plgafit.healing import film
+
+    key = (geometry, fractions, rtol, profile_xi)
+    hit = _NONLINEAR_CACHE.get(key)
+    if hit is None:
+        hit = film.simulate(geometry.a0, geometry.b0, geometry.H0, S0=geometry.S0,
+                            fractions=fractions, resolution=film.resolution_for(rtol),
+                            profiles=profile_xi, progress=progress)
+        if len(_NONLINEAR_CACHE) >= 8:
+            _NONLINEAR_CACHE.pop(next(iter(_NONLINEAR_CACHE)))
+        _NONLINEAR_CACHE[key] = hit
+    return hit
+
+
+_NONLINEAR_CACHE: dict = {}
 
 
 def heal(geometry: PoreGeometry, law: FlowLaw, history: TemperatureHistory, *,
-         fractions=(0.85,), level: str = "auto", curve_points: int = 200) -> HealingResult:
+         fractions=(0.85,), level: str = "auto", rtol: float = 0.01, profiles=(),
+         curve_points: int = 200, progress=None) -> HealingResult:
     """Times to the requested healing fractions, and the healing curve, for one history.
 
     Parameters
@@ -139,47 +185,77 @@ def heal(geometry: PoreGeometry, law: FlowLaw, history: TemperatureHistory, *,
         T(t) (:class:`TemperatureHistory`).
     fractions
         Healing fractions, e.g. 0.85 means the depth has fallen to 0.15 b0 (the paper's
-        definition, §3.2). The curve stops at the last one: only what is asked is computed.
+        definition, §3.2). The computation stops at the last one: only what is asked is
+        computed.
     level
-        One of :data:`LEVELS`; ``"auto"`` picks the cheapest adequate level and says why.
+        One of :data:`LEVELS`; ``"auto"`` picks the cheapest level whose estimated error in the
+        healing times is below ``rtol``, and says why.
+    rtol
+        Requested relative error of the healing times (``auto``, and the resolution of
+        ``nonlinear``).
+    profiles
+        Times (s) at which to return the surface profile (paper Fig. 4b); none by default.
+    progress
+        Called with the fraction done (0-1) during a long nonlinear run.
 
     Returns
     -------
     HealingResult
         ``tau`` = ξ / V0^(1/3), the paper's normalised time (Fig. 4a) for an isothermal hold.
     """
-    fr = tuple(float(f) for f in np.atleast_1d(fractions))
+    fr = tuple(sorted(float(f) for f in np.atleast_1d(fractions)))
     if not fr or any(not 0 < f < 1 for f in fr):
         raise UsageError(f"healing fractions must lie in (0, 1), not {fractions!r}")
-    chosen, reason = choose_level(geometry, level)
+    chosen, reason = choose_level(geometry, level, rtol)
     a0 = geometry.a0
     notes: list[str] = []
+    prof_t = tuple(float(t) for t in np.atleast_1d(profiles)) if len(np.atleast_1d(profiles)) \
+        else ()
+    prof_xi = tuple(float(x) for x in history.xi(law, np.asarray(prof_t))) if prof_t else ()
+    shapes: dict[float, tuple[np.ndarray, np.ndarray]] = {}
     if chosen == "sphere":
         from plgafit.healing import sphere
 
         xi = sphere.xi_to_heal(np.array(fr), a0)
-
-        def depth(x):
-            return sphere.radius_ratio(x, a0)
-
+        xi_curve = np.linspace(0.0, float(np.max(xi)), curve_points)
+        d_curve = sphere.radius_ratio(xi_curve, a0)
         notes.append("internal spherical void of radius a0 (Eq. 7); b0 and H0 are not used")
-    else:
-        from plgafit.healing import linear
-
+    elif chosen in ("linear", "table"):
         H = geometry.H0 / a0
-        xi = a0 * np.asarray(linear.healing_times(list(fr), H, base=geometry.base))
+        if chosen == "linear":
+            from plgafit.healing import linear
 
-        def depth(x):
-            return linear.depth_ratio(np.asarray(x) / a0, H, base=geometry.base)
+            xi = a0 * np.asarray(linear.healing_times(list(fr), H, base=geometry.base))
+            xi_curve = np.linspace(0.0, float(np.max(xi)), curve_points)
+            d_curve = linear.depth_ratio(xi_curve / a0, H, base=geometry.base)
+            for t, x in zip(prof_t, prof_xi, strict=True):
+                r = np.linspace(0.0, 3.0 * a0, 301)
+                w = linear.surface_profile(r / a0, x / a0, H, base=geometry.base)
+                shapes[t] = (r, geometry.H0 - geometry.b0 * np.asarray(w, dtype=float))
+            notes.append("small-slope theory: the depth ratio depends on t gamma/(eta a0) "
+                         "alone, not on b0 (PHYSICS.md §3)")
+        else:
+            from plgafit.healing import table
 
-        notes.append("small-slope theory: the depth ratio depends on t gamma/(eta a0) alone, "
-                     "not on b0 (PHYSICS.md §3)")
+            xi = table.healing_xi(geometry, np.array(fr))
+            xi_curve = np.linspace(0.0, float(np.max(xi)), curve_points)
+            d_curve = table.depth_ratio(geometry, xi_curve)
+            notes.append("master curves of the nonlinear level, interpolated")
+    else:
+        run = _nonlinear(geometry, fr, rtol, prof_xi, progress)
+        xi = run.events
+        xi_curve, d_curve = run.xi, run.depth
+        for t, x in zip(prof_t, prof_xi, strict=True):
+            shapes[t] = run.profiles[min(run.profiles, key=lambda k: abs(k - x))]
+        notes.append(f"free-slip wall at S0 = {(geometry.S0 or 10 * a0) / a0:g} a0; depth "
+                     f"measured from the surface at the wall; volume drift "
+                     f"{run.volume_drift:.1e} V0; {run.steps} steps, up to {run.max_nodes} "
+                     "nodes")
     t = history.time_at(law, xi)
-    xi_curve = np.linspace(0.0, float(np.max(xi)), curve_points)
     t_curve = history.time_at(law, xi_curve)
     tau = xi / geometry.V0 ** (1.0 / 3.0)
     return HealingResult(
         level=chosen, reason=reason, fractions=fr, t_s=tuple(map(float, t)),
         xi=tuple(map(float, xi)), tau=tuple(map(float, tau)), curve_t=t_curve,
-        curve_depth=np.asarray(depth(xi_curve), dtype=float), notes=tuple(notes),
+        curve_depth=np.asarray(d_curve, dtype=float), notes=tuple(notes), profiles=shapes,
     )

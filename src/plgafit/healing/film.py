@@ -51,8 +51,9 @@ Discretisation
   events on the cubic Hermite interpolant of the depth.
 - The rim: the ideal half-ellipsoid has a right-angled edge at r = a0, whose curvature is a
   line force. It is rounded by a circular fillet tangent to the pore wall and to the flat
-  surface, of radius ``fillet`` a0 (default 0.03 a0, within the 0.025-0.05 a0 of
-  HEALING_NUMERICS.md); the tests measure its effect on the healing times.
+  surface, of radius ``fillet`` × min(a0, b0) (default 0.03: for the paper's deep pores
+  0.03 a0, within the 0.025-0.05 a0 of HEALING_NUMERICS.md); the tests measure its effect on
+  the healing times.
 """
 
 from __future__ import annotations
@@ -69,7 +70,7 @@ from scipy.sparse import csr_matrix
 from plgafit.errors import FitError, UsageError
 from plgafit.healing._ring import ring_kernels
 
-__all__ = ["FilmRun", "Resolution", "simulate", "solve_velocity"]
+__all__ = ["FilmRun", "Resolution", "resolution_for", "simulate", "solve_velocity"]
 
 log = logging.getLogger(__name__)
 
@@ -426,7 +427,7 @@ def _spacing(s, r, z, nr, km_abs, ell: float, H: float, res: Resolution, s_rim: 
         ring = np.where(np.abs(nr) > 0.05, 0.5 * r / np.abs(nr), np.inf)
     h = np.minimum(h, np.maximum(z, 1e-3 * ell))       # the image is 2z away
     h = np.minimum(h, np.maximum(ring, 1e-3 * ell))    # neighbouring rings on a narrow wall
-    h = np.maximum(np.where(np.isfinite(h), h, ell / n), 1e-4 * ell)
+    h = np.maximum(np.where(np.isfinite(h), h, ell / n), 2e-5 * ell)
     return _lipschitz(s, h, eps)
 
 
@@ -505,6 +506,7 @@ class FilmRun:
     max_nodes: int = 0
     remeshes: int = 0
     stages: int = 0
+    stopped: str = ""
 
 
 def _hermite_root(d0, d1, m0, m1, target):
@@ -517,6 +519,51 @@ def _hermite_root(d0, d1, m0, m1, target):
     if herm(1.0) > 0.0:              # the interpolant overshoots: fall back to linear
         return (d0 - target) / (d0 - d1)
     return brentq(herm, 0.0, 1.0, xtol=1e-14)
+
+
+#: Narrowest pore the level accepts: below it the walls zip shut through a cusp (a0/b0 = 0.2
+#: sharpens its tip below 2e-4 b0 by a depth of 0.84 b0; 0.3 passes at 2.7e-4 b0).
+ASPECT_MIN = 0.3
+#: Smallest tip radius (over b0) and neck radius (over a0) the level follows.
+TIP_RADIUS_MIN = 2e-4
+NECK_RADIUS_MIN = 2e-2
+
+
+def _check_tip(surf: _Surface, a: float, b: float, depth: float) -> None:
+    """Stop with a clear error where the sharp-interface model meets a singularity.
+
+    A narrow pore (a0/b0 below about 0.3) closes its walls faster than its bottom rises: the
+    walls zip shut from the bottom up through a tip whose radius falls without bound, and a
+    waist on the wall would pinch off a void. Both are topology changes (coalescence of the
+    walls) outside this model.
+    """
+    g = surf.at(surf.t)
+    if abs(g["km"][0]) * TIP_RADIUS_MIN * b > 1.0:
+        raise FitError(f"the pore tip has sharpened to a radius below {TIP_RADIUS_MIN:g} b0 at "
+                       f"depth {depth:.3g} b0: the walls of this narrow pore zip shut from the "
+                       "bottom (a coalescence the nonlinear level does not model)")
+    r = surf.r
+    down = np.nonzero(np.diff(r) < 0)[0]          # an overhang: the wall has a waist
+    if down.size:
+        i = int(down[0]) + int(np.argmin(r[down[0]:]))
+        if r[i] < NECK_RADIUS_MIN * a:
+            raise FitError(f"the pore wall necks to r = {r[i]:.3g} at depth {depth:.3g} b0: "
+                           "it would pinch off a void (a topology change the nonlinear "
+                           "level does not model)")
+
+
+def resolution_for(rtol: float) -> Resolution:
+    """The cheapest resolution whose error in the healing times is below rtol.
+
+    From the work-precision study (benchmarks/healing_work_precision.py).
+    """
+    if rtol >= 5e-3:
+        return Resolution(n=12, rtol=2e-3)
+    if rtol >= 1e-3:
+        return Resolution(n=16, rtol=1e-3)
+    if rtol >= 2e-4:
+        return Resolution(n=24, rtol=1e-4)
+    return Resolution(n=32, rtol=2e-5)
 
 
 _RHO_H = 2.0
@@ -567,7 +614,7 @@ def _rkc_step(f, y, f0, h: float, rho: float):
 
 def simulate(a0: float, b0: float, H0: float, *, S0: float | None = None, fractions=(0.85,),
              resolution: Resolution | None = None, fillet: float = 0.03, profiles=(),
-             xi_max: float | None = None, progress=None) -> FilmRun:
+             xi_max: float | None = None, progress=None, partial: bool = False) -> FilmRun:
     """Heal a half-ellipsoidal surface pore in a free-slip film, by the axisymmetric BIM.
 
     Parameters
@@ -582,18 +629,28 @@ def simulate(a0: float, b0: float, H0: float, *, S0: float | None = None, fracti
     resolution : Resolution
         Node density and time-step tolerance.
     fillet : float
-        Radius of the rim fillet in units of a0 (0 is not allowed: the sharp edge is a line
-        force).
+        Radius of the rim fillet in units of min(a0, b0) (0 is not allowed: the sharp edge is
+        a line force). Relative to the smaller semi-axis, so that it stays inside the rim of
+        a shallow pore and its volume, of order fillet² min(a0, b0)² a0, stays negligible.
     profiles : sequence of float
         Reduced times ξ (in the length unit) at which to keep the surface.
     xi_max : float, optional
         Give up (FitError) if the last fraction is not reached by this ξ.
     progress : callable, optional
         Called with the fraction of the work done (0-1) after each step.
+    partial : bool
+        At a singularity the model cannot pass (a zipping tip, a pinching waist), return
+        what was computed (unreached events NaN, the reason in ``stopped``) instead of
+        raising FitError.
 
     Returns
     -------
     FilmRun
+
+    Raises
+    ------
+    FitError
+        At such a singularity (unless ``partial``), or if the run does not converge.
     """
     res = resolution or Resolution()
     fr = np.sort(np.asarray(fractions, dtype=float))
@@ -606,7 +663,12 @@ def simulate(a0: float, b0: float, H0: float, *, S0: float | None = None, fracti
     a, b, H, S = a0 / ell, b0 / ell, H0 / ell, S0 / ell
     if not (b < H and S > 1.5 * a):
         raise UsageError("need b0 < H0 (the pore inside the film) and S0 > 1.5 a0")
-    rho = fillet * a
+    if a0 / b0 < ASPECT_MIN * (1 - 1e-9):
+        raise UsageError(f"a0/b0 = {a0 / b0:.3g} is below {ASPECT_MIN}: the walls of so narrow "
+                         "a pore close before its bottom rises and zip shut through a cusp "
+                         "(a coalescence of the walls), which the nonlinear level does not "
+                         "model")
+    rho = fillet * min(a, b)
     r, z, s_rim = _initial_nodes(a, b, H, S, rho, res)
     wall = (0.5 * max(H, 1.0), 4.0 / res.n)
     prof_xi = sorted(float(p) / ell for p in profiles)
@@ -634,6 +696,7 @@ def simulate(a0: float, b0: float, H0: float, *, S0: float | None = None, fracti
     events = np.full(fr.size, np.nan)
     n_ev = 0
     kept: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+    stopped = ""
     dt = 0.5 * float(np.min(np.hypot(*np.diff(y, axis=1))))
     while n_ev < fr.size:
         if xi > limit:
@@ -674,6 +737,13 @@ def simulate(a0: float, b0: float, H0: float, *, S0: float | None = None, fracti
         dt = step * fac
         if progress is not None:
             progress(min(1.0, (1.0 - d1) / fr[-1]))
+        try:
+            _check_tip(surf, a, b, d1)
+        except FitError as exc:
+            if not partial:
+                raise
+            stopped = str(exc)
+            break
         new = _remesh(surf, H, res, s_rim)
         if new is not None and n_ev < fr.size:
             y = np.stack(new)
@@ -682,4 +752,5 @@ def simulate(a0: float, b0: float, H0: float, *, S0: float | None = None, fracti
             k1, surf = f(y)
     log.debug("nonlinear: %s", stats)
     return FilmRun(fractions=tuple(fr), events=events * ell, xi=np.asarray(xs) * ell,
-                   depth=np.asarray(ds), volume_drift=drift, profiles=kept, **stats)
+                   depth=np.asarray(ds), volume_drift=drift, profiles=kept, stopped=stopped,
+                   **stats)

@@ -18,6 +18,17 @@ __all__ = ["plot_arrhenius", "plot_contact_angle", "plot_fit", "plot_loss_peaks"
            "save_healing_figure"]
 
 
+def _save(fig, path) -> Path:
+    """Render to PNG in memory and write it atomically (a failed run leaves no partial file)."""
+    import io
+
+    from plgafit.atomic import write_bytes_atomic
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=120)
+    return write_bytes_atomic(path, buf.getvalue())
+
+
 def _figure(residuals: bool = True):
     from matplotlib.figure import Figure
 
@@ -171,8 +182,17 @@ def plot_fit(name: str, fit):
 
 
 def save_healing_figure(entries: list[dict], path: str | Path) -> Path:
-    """Depth ratio against time for each temperature of a ``plgafit heal`` run."""
-    fig, ax, _ = _figure(residuals=False)
+    """Depth ratio against time for each history of a ``plgafit heal`` run (and profiles).
+
+    With surface profiles in the entries (``--profile-times``), a second panel draws them
+    (the paper's Fig. 4b).
+    """
+    from matplotlib.figure import Figure
+
+    profiles = [(e, p) for e in entries for p in e.get("profiles", [])]
+    fig = Figure(figsize=(6.4, 7.8 if profiles else 5.2), layout="constrained")
+    axes = fig.subplots(2 if profiles else 1, 1, squeeze=False)[:, 0]
+    ax = axes[0]
     for e in entries:
         c = e["curve"]
         label = "history" if e["temperature_C"] is None else f"{e['temperature_C']:.1f} °C"
@@ -181,8 +201,17 @@ def save_healing_figure(entries: list[dict], path: str | Path) -> Path:
     ax.set_ylabel("depth / b0")
     ax.set_title(f"Pore healing ({entries[0]['level']} level)")
     ax.legend(fontsize="small")
-    fig.savefig(path, dpi=120)
-    return Path(path)
+    if profiles:
+        for e, p in profiles:
+            r, z = np.asarray(p["r_m"]) * 1e6, np.asarray(p["z_m"]) * 1e6
+            where = "" if e["temperature_C"] is None else f"{e['temperature_C']:.1f} °C, "
+            axes[1].plot(np.concatenate([-r[::-1], r]), np.concatenate([z[::-1], z]), "-",
+                         lw=1.0, label=f"{where}t = {p['t_s']:.4g} s")
+        axes[1].set_xlabel("r [µm]")
+        axes[1].set_ylabel("z [µm]")
+        axes[1].set_aspect("equal", adjustable="datalim")
+        axes[1].legend(fontsize="x-small")
+    return _save(fig, path)
 
 
 def save_fit_figures(fits: dict, folder: str | Path) -> list[Path]:
@@ -200,8 +229,7 @@ def save_fit_figures(fits: dict, folder: str | Path) -> list[Path]:
             for stem, fig in figs:
                 if fig is None:
                     continue
-                path = folder / f"{stem}.png"
-                fig.savefig(path, dpi=120)
+                path = _save(fig, folder / f"{stem}.png")
                 written.append(path)
     return written
 

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from plgafit.healing import sphere
-from plgafit.healing.nonlinear import (
+from plgafit.healing.void import (
     curve_geometry,
     ring_moments,
     stokes_velocity,

@@ -1,0 +1,144 @@
+"""The ``table`` level: master curves of the nonlinear level, interpolated.
+
+Stokes flow is linear in γ/η and has no intrinsic length, so the healing of a half-ellipsoidal
+pore inside a free-slip wall at S0 = 10 a0 depends on the geometry only through a0/b0 and
+H0/b0, and on time only through τ = ξ/V0^(1/3) = t γ/(η V0^(1/3)) (paper Fig. 4a; ξ = ∫ γ/η dt).
+``scripts/make_healing_table.py`` runs :func:`plgafit.healing.film.simulate` over a grid of
+a0/b0 and H0/b0 and stores, for each, τ at a fixed list of healing fractions f (the depth on
+the axis, from the surface at the wall, has fallen to (1 − f) b0) in
+``healing/data/master_curves.json``, together with the measured error of the interpolation
+against fresh nonlinear runs off the grid.
+
+Interpolation is tricubic in (ln a0/b0, ln H0/b0, q) of ln τ, with q = −ln(1 − f), in which
+ln τ is smooth and nearly linear late in the healing. It is vectorised: one call serves any
+number of geometries and fractions (≥ 10⁵ lookups/s, see benchmarks/healing_work_precision.py).
+Cells the nonlinear level could not fill (a narrow pore whose walls zip shut through a cusp,
+see :data:`plgafit.healing.film.TIP_RADIUS_MIN`) are absent, and a request that needs them is
+outside the table.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from functools import lru_cache
+from importlib import resources
+
+import numpy as np
+
+from plgafit.errors import UsageError
+
+__all__ = ["MasterCurves", "depth_ratio", "error_estimate", "healing_tau", "healing_xi",
+           "load"]
+
+_FILE = "master_curves.json"
+
+
+class MasterCurves:
+    """The tabulated τ(a0/b0, H0/b0, f) and its interpolant.
+
+    Parameters
+    ----------
+    data : dict
+        The content of ``master_curves.json`` (see ``scripts/make_healing_table.py``).
+    """
+
+    def __init__(self, data: dict) -> None:
+        from scipy.interpolate import RegularGridInterpolator
+
+        self.meta = {k: v for k, v in data.items() if k != "tau"}
+        self.aspect = np.asarray(data["aspect"], dtype=float)         # a0/b0
+        self.thickness = np.asarray(data["thickness"], dtype=float)   # H0/b0
+        self.fractions = np.asarray(data["fractions"], dtype=float)
+        tau = np.array([[[np.nan if v is None else v for v in row] for row in plane]
+                        for plane in data["tau"]], dtype=float)
+        self.tau = tau
+        self.S0_over_a0 = float(data["S0_over_a0"])
+        self.error = float(data["interpolation_error"])
+        self._q = -np.log1p(-self.fractions)
+        self._interp = RegularGridInterpolator(
+            (np.log(self.aspect), np.log(self.thickness), self._q), np.log(tau),
+            method="cubic", bounds_error=False, fill_value=np.nan)
+
+    def covers(self, aspect, thickness, fraction=None) -> np.ndarray:
+        """Whether each point lies inside the grid and away from its empty cells."""
+        aspect, thickness = np.asarray(aspect, float), np.asarray(thickness, float)
+        f = self.fractions[-1] if fraction is None else np.asarray(fraction, float)
+        return np.isfinite(self._log_tau(aspect, thickness, f))
+
+    def _log_tau(self, aspect, thickness, fraction):
+        a, h, f = np.broadcast_arrays(np.log(aspect), np.log(thickness),
+                                      -np.log1p(-np.asarray(fraction, dtype=float)))
+        pts = np.stack([a.ravel(), h.ravel(), f.ravel()], axis=-1)
+        return self._interp(pts).reshape(a.shape)
+
+    def tau_at(self, aspect, thickness, fraction) -> np.ndarray:
+        """τ85-style normalised times (ξ/V0^(1/3)), vectorised over broadcast inputs.
+
+        Raises
+        ------
+        UsageError
+            If any point lies outside the table.
+        """
+        out = np.exp(self._log_tau(aspect, thickness, fraction))
+        if not np.all(np.isfinite(out)):
+            a, h, f = np.broadcast_arrays(aspect, thickness, fraction)
+            bad = np.argwhere(~np.isfinite(out))[0]
+            idx = tuple(bad)
+            raise UsageError(
+                f"a0/b0 = {float(a[idx]):.4g}, H0/b0 = {float(h[idx]):.4g}, fraction "
+                f"{float(f[idx]):.4g} is outside the master-curve table (a0/b0 "
+                f"{self.aspect[0]:g}-{self.aspect[-1]:g}, H0/b0 {self.thickness[0]:g}-"
+                f"{self.thickness[-1]:g}, fractions {self.fractions[0]:g}-"
+                f"{self.fractions[-1]:g}, minus the cells of narrow pores that zip shut); "
+                "use level='nonlinear'")
+        return out
+
+
+@lru_cache(maxsize=1)
+def load() -> MasterCurves:
+    """The master curves shipped with the package."""
+    text = resources.files("plgafit.healing").joinpath("data", _FILE).read_text("utf-8")
+    return MasterCurves(json.loads(text))
+
+
+def _key(geometry):
+    S0 = geometry.S0 if geometry.S0 is not None else 10.0 * geometry.a0
+    return geometry.a0 / geometry.b0, geometry.H0 / geometry.b0, S0 / geometry.a0
+
+
+def error_estimate(geometry, fraction: float = 0.85) -> float | None:
+    """The table's relative error in the healing times for this geometry, None if outside."""
+    table = load()
+    aspect, thickness, s0 = _key(geometry)
+    if geometry.base != "free-slip" or not math.isclose(s0, table.S0_over_a0, rel_tol=1e-9):
+        return None
+    if not bool(table.covers(aspect, thickness, fraction)):
+        return None
+    return table.error
+
+
+def healing_tau(geometry, fractions) -> np.ndarray:
+    """τ = ξ/V0^(1/3) at which each healing fraction is reached."""
+    aspect, thickness, _ = _key(geometry)
+    return load().tau_at(aspect, thickness, np.asarray(fractions, dtype=float))
+
+
+def healing_xi(geometry, fractions) -> np.ndarray:
+    """Reduced times ξ (m) at which each healing fraction is reached."""
+    return healing_tau(geometry, fractions) * geometry.V0 ** (1.0 / 3.0)
+
+
+def depth_ratio(geometry, xi) -> np.ndarray:
+    """Depth over b0 at reduced times ξ (m), from the tabulated curve of this geometry."""
+    table = load()
+    aspect, thickness, _ = _key(geometry)
+    f = table.fractions
+    tau = table.tau_at(aspect, thickness, f)
+    x = np.asarray(xi, dtype=float) / geometry.V0 ** (1.0 / 3.0)
+    # before the first tabulated fraction the depth falls from 1 at τ = 0
+    tt = np.concatenate([[0.0], tau])
+    dd = np.concatenate([[1.0], 1.0 - f])
+    if np.any(x > tt[-1] * (1 + 1e-12)):
+        raise UsageError(f"the table stops at {f[-1]:g} healing (tau = {tt[-1]:.4g})")
+    return np.interp(x, tt, dd)

@@ -1,0 +1,110 @@
+"""heal() with the nonlinear and table levels: reduced time, caching, profiles, the CLI.
+
+The reference values are physical invariants: Stokes flow is linear in γ/η, so t = ξ/(γ/η)
+for a fixed rate whatever its size; a ramp's ξ is the integral of γ/η; the table must agree
+with a fresh nonlinear run within its stated error; volume is conserved in a profile.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import time
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+
+from plgafit.healing import FlowLaw, PoreGeometry, TemperatureHistory, heal, table
+
+FIG9 = PoreGeometry(a0=2.5e-6, b0=7e-6, H0=25e-6)   # a0/b0 = 2.5/7, H0/b0 = 25/7
+
+
+@pytest.fixture(scope="module")
+def nonlinear():
+    law = FlowLaw(gamma_over_eta=1e-12)
+    return heal(FIG9, law, TemperatureHistory.isothermal(330.0), fractions=(0.5, 0.85),
+                level="nonlinear", rtol=0.01)
+
+
+def test_fixed_rate_over_ten_decades_is_exactly_reduced_time(nonlinear):
+    xi = np.array(nonlinear.xi)
+    for rate in (1e-19, 1e-14, 1e-9):
+        t0 = time.perf_counter()
+        res = heal(FIG9, FlowLaw(gamma_over_eta=rate), TemperatureHistory.isothermal(330.0),
+                   fractions=(0.5, 0.85), level="nonlinear", rtol=0.01)
+        # one dimensionless solution serves every rate: the run is cached, not repeated
+        assert time.perf_counter() - t0 < 0.5
+        # t = ξ/(γ/η) to round-off (PHYSICS.md §3)
+        np.testing.assert_allclose(res.t_s, xi / rate, rtol=1e-12)
+        assert np.all(np.isfinite(res.curve_t)) and np.all(np.isfinite(res.curve_depth))
+    assert nonlinear.tau == pytest.approx(xi / FIG9.V0 ** (1 / 3), rel=1e-12)
+
+
+def test_table_agrees_with_a_fresh_nonlinear_run(nonlinear):
+    tau = table.healing_tau(FIG9, [0.5, 0.85])
+    # the table's stated error plus the nonlinear run's own (rtol = 0.01 gives n = 12,
+    # about 1e-3 in the benchmark)
+    bound = table.load().error + 2e-3
+    np.testing.assert_allclose(tau, nonlinear.tau, rtol=bound)
+
+
+def test_a_ramp_is_the_integral_of_gamma_over_eta(nonlinear):
+    law = FlowLaw.from_rate_prefactor(7.9e21, 193e3)        # the paper's wet film
+    ramp = TemperatureHistory.ramp(310.15, 1.0 / 60.0, 338.15)  # 37 to 65 °C at 1 K/min
+    res = heal(FIG9, law, ramp, fractions=(0.5, 0.85), level="nonlinear", rtol=0.01)
+    t_end = ramp.times[-1]
+    for t, xi in zip(res.t_s, nonlinear.xi, strict=True):
+        def rate(s):
+            return float(law.rate(ramp.temperature(s)))
+        got = (quad(rate, 0.0, min(t, t_end), epsrel=1e-13, limit=200)[0]
+               + max(t - t_end, 0.0) * rate(t_end))
+        # the reduced time reached at t is the ξ of the fraction (quadrature to 1e-12)
+        assert got == pytest.approx(xi, rel=1e-9)
+
+
+def test_profiles_at_requested_times():
+    law = FlowLaw(gamma_over_eta=1e-12)
+    h = TemperatureHistory.isothermal(330.0)
+    res = heal(FIG9, law, h, fractions=(0.85,), level="nonlinear", rtol=0.01,
+               profiles=[1e6, 4e6])
+    assert sorted(res.profiles) == [1e6, 4e6]
+    for t, (r, z) in res.profiles.items():
+        depth = np.interp(t, res.curve_t, res.curve_depth)
+        # the profile's axis depth, from its own surface at the wall, is the curve's depth
+        assert (z[-1] - z[0]) / FIG9.b0 == pytest.approx(depth, abs=2e-3)
+        # liquid volume under the profile: conserved (free slip), to the run's drift
+        V = np.trapezoid(z * 2 * math.pi * r, r)
+        S0 = 10 * FIG9.a0
+        V_init = math.pi * S0**2 * FIG9.H0 - FIG9.V0
+        assert V == pytest.approx(V_init, rel=2e-4)
+    assert json.dumps(res.summary())          # JSON-safe, with the profiles
+
+
+def test_cli_nonlinear_json_and_plot(tmp_path, capsys):
+    from plgafit.cli import main
+
+    png = tmp_path / "heal.png"
+    assert main(["heal", "--gamma-over-eta", "1e-12", "--volume", "91.6um3", "--aspect",
+                 str(2.5 / 7), "--H0", "25um", "--temperature", "50", "--level", "nonlinear",
+                 "--healed", "0.5,0.85", "--profile-times", "1e6", "--json",
+                 "--plot", str(png)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    e = out[0]
+    assert e["level"] == "nonlinear" and [h["fraction"] for h in e["healing"]] == [0.5, 0.85]
+    assert e["profiles"][0]["t_s"] == 1e6
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_progress_bar_draws_on_a_terminal(monkeypatch):
+    from plgafit import cli
+
+    buf = io.StringIO()
+    monkeypatch.setattr(cli.sys, "stderr", buf)
+    bar = cli._ProgressBar(width=10)
+    bar(0.5)
+    bar(1.0)
+    bar.close()
+    text = buf.getvalue()
+    assert "[#####.....]  50.0 %" in text and "[##########] 100.0 %" in text
