@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from plgafit.atomic import write_bytes_atomic, write_text_atomic
-from plgafit.healing import bounded, film, table
+from plgafit.healing import bounded, film, linear, table
 
 log = logging.getLogger("healing_work_precision")
 HERE = Path(__file__).resolve().parent
@@ -39,10 +39,10 @@ OUT = HERE / "results" / "healing_work_precision"
 GEOMETRIES = {"fig5a": (5.0 / 14.0, 25.0 / 7.0), "unit": (1.0, 3.0), "shallow": (20.0, 40.0)}
 FRACTIONS = (0.15, 0.5, 0.85)
 LADDER = [(8, 3e-3), (12, 2e-3), (12, 1e-3), (16, 1e-3), (16, 3e-4), (24, 1e-4),
-          (32, 3e-5)]
-REFERENCE = (40, 1e-5)
-SPACE = [(12, 1e-5), (16, 1e-5), (24, 1e-5)]        # against REFERENCE: order in n
-TIME = [(24, 1e-3), (24, 3e-4), (24, 1e-4), (24, 1e-5)]  # against (24, 1e-6): order in rtol
+          (24, 3e-5)]
+REFERENCE = (32, 1e-5)
+SPACE = [(8, 1e-5), (10, 1e-5), (12, 1e-5), (16, 1e-5)]  # against REFERENCE: order in n
+TIME = [(24, 1e-3), (24, 3e-4), (24, 1e-4), (24, 1e-5)]  # against (24, 3e-6): order in rtol
 
 
 def _run(aspect: float, thickness: float, n: int, rtol: float) -> dict:
@@ -62,11 +62,18 @@ def _linear(aspect: float, thickness: float) -> dict:
     times = bounded.healing_times_bounded(list(FRACTIONS), H, 10.0, datum="wall")
     tau_curve = np.linspace(1e-3, times[-1], 200)
     reps = 20
+    bounded.depth_ratio_bounded(tau_curve, H, 10.0, datum="wall")
+    linear.depth_ratio(tau_curve, H)                  # build the cached engines first
     t0 = time.perf_counter()
     for _ in range(reps):
         bounded.depth_ratio_bounded(tau_curve, H, 10.0, datum="wall")
     wall = (time.perf_counter() - t0) / reps
-    return {"seconds_per_curve": wall, "tau": (times * aspect / v13).tolist()}
+    t0 = time.perf_counter()
+    for _ in range(reps):
+        linear.depth_ratio(tau_curve, H)
+    free = (time.perf_counter() - t0) / reps
+    return {"seconds_per_curve": wall, "seconds_per_curve_unbounded": free,
+            "tau": (times * aspect / v13).tolist()}
 
 
 def _table(aspect: float, thickness: float) -> dict | None:
@@ -132,7 +139,7 @@ def measure() -> dict:
     a, h = GEOMETRIES["fig5a"]
     ref = data["geometries"]["fig5a"]["reference"]["tau"][-1]
     space = [_run(a, h, n, rt) for n, rt in SPACE]
-    fine_t = _run(a, h, 24, 1e-6)
+    fine_t = _run(a, h, 24, 3e-6)
     tim = [_run(a, h, n, rt) for n, rt in TIME]
     data["space"] = {"n": [r["n"] for r in space],
                      "error": [r["tau"][-1] / ref - 1 for r in space]}
@@ -167,7 +174,8 @@ def report(data: dict) -> str:
         lin = g["linear"]
         e = np.array(lin["tau"]) / ref - 1
         lines.append(f"  {'linear':10s} {'':3s} {'':7s} {lin['seconds_per_curve']:9.4f} "
-                     + " ".join(f"{x:9.1e}" for x in e) + "   (one 200-point curve)")
+                     + " ".join(f"{x:9.1e}" for x in e) + "   (one 200-point curve with the "
+                     f"wall; {1e3 * lin['seconds_per_curve_unbounded']:.2f} ms unbounded)")
         if g["table"] is not None:
             e = np.array(g["table"]["tau"]) / ref - 1
             lines.append(f"  {'table':10s} {'':3s} {'':7s} "

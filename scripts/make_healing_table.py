@@ -25,7 +25,7 @@ from plgafit.healing import film
 
 log = logging.getLogger("make_healing_table")
 
-ASPECT = [0.3, 0.45, 0.7, 1.0, 1.5, 2.2, 3.3, 5.0, 7.5, 10.0]
+ASPECT = [0.35, 0.5, 0.7, 1.0, 1.5, 2.2, 3.3, 5.0, 7.5, 10.0]
 THICKNESS = [1.5, 2.2, 3.5, 6.0, 11.0, 20.0]
 FRACTIONS = [0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5, 0.55, 0.6, 0.65, 0.7,
              0.75, 0.8, 0.85, 0.9, 0.95, 0.97, 0.99]
@@ -55,7 +55,7 @@ def main() -> None:
     tau = {}
     stopped = {}
     with ProcessPoolExecutor(max_workers=2) as pool:
-        for a, h, t, why, sec in pool.map(run, cases):
+        for a, h, t, why, sec in pool.map(run, cases, chunksize=1):
             tau[a, h] = t
             if why:
                 stopped[f"{a:g},{h:g}"] = why

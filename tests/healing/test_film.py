@@ -103,7 +103,7 @@ def test_volume_is_conserved(shallow):
 @pytest.fixture(scope="module")
 def fig5a():
     """The paper's Fig. 5a pore, a0/b0 = 5/14, H0/b0 = 25/7, at n = 16."""
-    return {rho: film.simulate(5.0, 14.0, 25.0, fractions=(0.15, 0.5, 0.85),
+    return {rho: film.simulate(5.0, 14.0, 50.0, fractions=(0.15, 0.5, 0.85),
                                resolution=film.Resolution(n=16, rtol=1e-3), fillet=rho)
             for rho in (0.025, 0.05)}
 
@@ -116,7 +116,7 @@ def test_rim_fillet_does_not_matter(fig5a):
 
 def test_deep_pore_departs_from_the_small_slope_theory(fig5a):
     run = fig5a[0.025]
-    lin = 5.0 * bounded.healing_times_bounded([0.85], 5.0, 10.0, datum="wall")[0]
+    lin = 5.0 * bounded.healing_times_bounded([0.85], 10.0, 10.0, datum="wall")[0]
     # the small-slope theory knows nothing of b0 (PHYSICS.md §3); at b0/a0 = 2.8 the full
     # problem heals about 19 % slower at 85 %: far outside the 1 % of the shallow pore
     assert run.events[-1] / lin - 1.0 > 0.1
@@ -126,8 +126,8 @@ def test_deep_pore_departs_from_the_small_slope_theory(fig5a):
 def test_a_narrow_pore_is_refused_and_a_zipping_tip_stops_with_a_clear_error(monkeypatch):
     with pytest.raises(UsageError, match="zip shut"):
         film.simulate(0.1, 1.0, 2.0)        # a0/b0 = 0.1: below the level's range
-    # the run-time guard, with its threshold raised above the smallest tip radius of the
-    # Fig. 5a pore (0.013 b0 at n = 16): it must stop, or return what it has
+    # the run-time guard, with its threshold raised above the smallest tip radius of this
+    # pore (0.013 b0 at n = 16): it must stop, or return what it has
     monkeypatch.setattr(film, "TIP_RADIUS_MIN", 0.02)
     with pytest.raises(FitError, match="zip shut"):
         film.simulate(5.0, 14.0, 25.0, resolution=film.Resolution(n=8, rtol=3e-3))

@@ -99,10 +99,10 @@ def test_auto_level_picks_the_cheapest_adequate_level_and_says_why():
     level, why = choose_level(shallow, "auto", 0.01)
     assert level == "linear" and "small-slope error" in why
     deep = PoreGeometry(a0=2.5e-6, b0=7e-6, H0=25e-6)         # the paper's Fig. 9 pore
-    level, why = choose_level(deep, "auto", 0.01)
+    level, why = choose_level(deep, "auto", 0.02)
     assert level == "table" and "table covers" in why
-    level, why = choose_level(deep, "auto", 1e-4)             # tighter than the table
-    assert level == "nonlinear"
+    level, why = choose_level(deep, "auto", 0.005)            # tighter than the table
+    assert level == "nonlinear" and "table error" in why
     narrow = PoreGeometry(a0=1e-6, b0=10e-6, H0=20e-6)        # a0/b0 = 0.1: off the table
     assert choose_level(narrow, "auto", 0.01)[0] == "nonlinear"
     with pytest.raises(UsageError, match="free-slip"):

@@ -113,12 +113,14 @@ class HealingResult:
 
 
 def _linear_error(geometry: PoreGeometry) -> float:
-    """Estimated relative error of the small-slope level in the 85 % healing time.
+    """Estimated relative error of the small-slope level in the 50-85 % healing times.
 
-    Measured against the nonlinear level (tests/healing/test_film.py): about 0.2 b0/a0 from
-    the slope and 0.1 b0/H0 from the thinning of the film under the pore.
+    Bounds the measured departures of the nonlinear level (wall at 10 a0, same datum):
+    +0.70 %/+0.85 % (t50/t85) at b0/a0 = 0.05, H0/b0 = 40, and +5.1 %/+3.3 % at b0/a0 = 0.05,
+    H0/b0 = 10, i.e. about 0.2 b0/a0 from the slope and 0.45 b0/H0 from the film thinning
+    under the pore.
     """
-    return 0.2 * geometry.slope + 0.1 * geometry.b0 / geometry.H0
+    return 0.2 * geometry.slope + 0.45 * geometry.b0 / geometry.H0
 
 
 def choose_level(geometry: PoreGeometry, level: str, rtol: float = 0.01) -> tuple[str, str]:

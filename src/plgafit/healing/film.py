@@ -555,15 +555,20 @@ def _check_tip(surf: _Surface, a: float, b: float, depth: float) -> None:
 def resolution_for(rtol: float) -> Resolution:
     """The cheapest resolution whose error in the healing times is below rtol.
 
-    From the work-precision study (benchmarks/healing_work_precision.py).
+    From the work-precision study (benchmarks/results/healing_work_precision.txt): the worst
+    error of τ15/50/85 over the Fig. 5a pore, a0/b0 = 1 and the shallow a0/b0 = 20 pore is
+    5.3e-3 at (12, 2e-3), 1.6e-3 at (16, 3e-4), 6.4e-4 at (24, 1e-4) and 2.6e-4 at
+    (24, 3e-5).
     """
-    if rtol >= 5e-3:
+    if rtol >= 1e-2:
         return Resolution(n=12, rtol=2e-3)
+    if rtol >= 3e-3:
+        return Resolution(n=16, rtol=3e-4)
     if rtol >= 1e-3:
-        return Resolution(n=16, rtol=1e-3)
-    if rtol >= 2e-4:
         return Resolution(n=24, rtol=1e-4)
-    return Resolution(n=32, rtol=2e-5)
+    if rtol >= 3e-4:
+        return Resolution(n=24, rtol=3e-5)
+    return Resolution(n=32, rtol=1e-5)
 
 
 _RHO_H = 2.0
@@ -614,7 +619,8 @@ def _rkc_step(f, y, f0, h: float, rho: float):
 
 def simulate(a0: float, b0: float, H0: float, *, S0: float | None = None, fractions=(0.85,),
              resolution: Resolution | None = None, fillet: float = 0.03, profiles=(),
-             xi_max: float | None = None, progress=None, partial: bool = False) -> FilmRun:
+             xi_max: float | None = None, progress=None, partial: bool = False,
+             max_solves: int = 20000) -> FilmRun:
     """Heal a half-ellipsoidal surface pore in a free-slip film, by the axisymmetric BIM.
 
     Parameters
@@ -638,6 +644,8 @@ def simulate(a0: float, b0: float, H0: float, *, S0: float | None = None, fracti
         Give up (FitError) if the last fraction is not reached by this ξ.
     progress : callable, optional
         Called with the fraction of the work done (0-1) after each step.
+    max_solves : int
+        Work budget: give up (FitError) beyond this many Stokes solves.
     partial : bool
         At a singularity the model cannot pass (a zipping tip, a pinching waist), return
         what was computed (unreached events NaN, the reason in ``stopped``) instead of
@@ -678,6 +686,13 @@ def simulate(a0: float, b0: float, H0: float, *, S0: float | None = None, fracti
 
     def f(y):
         stats["solves"] += 1
+        if stats["solves"] > max_solves:
+            raise FitError(
+                f"the nonlinear run needs more than {max_solves} Stokes solves (depth "
+                f"{ds[-1]:.3g} b0 at xi = {xi * ell:.4g}): with a0/H0 = {a0 / H0:.3g} the film "
+                "is thin under a wide pore and heals by slow lubrication flow while its "
+                "shortest waves stay stiff; loosen the tolerance, or use level='linear' "
+                "where b0/H0 is small")
         u, surf = solve_velocity(y[0], y[1], S, wall)
         g = surf.at(surf.t)
         un = u[0] * g["nz"] + u[1] * g["nr"]

@@ -12,9 +12,10 @@ against fresh nonlinear runs off the grid.
 Interpolation is tricubic in (ln a0/b0, ln H0/b0, q) of ln τ, with q = −ln(1 − f), in which
 ln τ is smooth and nearly linear late in the healing. It is vectorised: one call serves any
 number of geometries and fractions (≥ 10⁵ lookups/s, see benchmarks/healing_work_precision.py).
-Cells the nonlinear level could not fill (a narrow pore whose walls zip shut through a cusp,
-see :data:`plgafit.healing.film.TIP_RADIUS_MIN`) are absent, and a request that needs them is
-outside the table.
+The grid runs from a0/b0 = 0.35, not 0.2: pores narrower than a0/b0 = 0.3 zip shut through a
+cusp that the nonlinear level does not follow (:data:`plgafit.healing.film.ASPECT_MIN`), and
+at 0.3 a single run costs minutes. Cells the nonlinear level could not fill would be absent,
+and a request that needs them is outside the table.
 """
 
 from __future__ import annotations
