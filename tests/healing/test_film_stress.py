@@ -14,6 +14,7 @@ import pytest
 from plgafit.errors import UsageError
 from plgafit.healing import film
 
+
 @pytest.mark.parametrize("aspect, thickness, fractions, n", [
     (1.0, 1.2, (0.5, 0.85, 0.999), 8),      # the thinnest film, healed to 99.9 %
     (2.0, 3.0, (0.85, 0.999), 8),
@@ -33,9 +34,9 @@ def test_extreme_pores_heal_without_nan(aspect, thickness, fractions, n):
 
 
 def test_outside_the_range_is_a_clear_error():
-    with pytest.raises(UsageError, match="below 0.3"):
+    with pytest.raises(UsageError, match=r"below 0\.3"):
         film.simulate(0.1, 1.0, 20.0)
-    with pytest.raises(UsageError, match="shallower|inside the film"):
+    with pytest.raises(UsageError, match=r"inside the film"):
         film.simulate(1.0, 1.0, 1.0)
     with pytest.raises(UsageError, match="S0"):
         film.simulate(1.0, 1.0, 2.0, S0=1.2)
