@@ -69,6 +69,19 @@ def test_extrapolation_of_a_fitted_law_warns():
         TemperatureHistory.isothermal(303.15).time_at(law, 1e-6)
 
 
+def test_a_set_point_at_the_edge_of_the_fitted_range_does_not_warn():
+    import warnings
+
+    law = FlowLaw(gamma=31e-3, ln_eta_ref=math.log(1e8), Q=206e3, T_range=(313.05, 338.11),
+                  T_ref=325.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ExtrapolationWarning)
+        # 65 °C against a hold measured at 64.96 °C: within the 0.5 K nominal rounding
+        TemperatureHistory.isothermal(338.15).xi(law, 1.0)
+    with pytest.warns(ExtrapolationWarning, match="65.90"):
+        TemperatureHistory.isothermal(339.05).xi(law, 1.0)
+
+
 def test_bad_histories_and_laws_are_usage_errors():
     with pytest.raises(UsageError):
         TemperatureHistory((0.0, 10.0, 5.0), (300.0, 310.0, 320.0))

@@ -21,6 +21,8 @@ from plgafit.errors import ExtrapolationWarning, UsageError
 
 __all__ = ["FlowLaw", "TemperatureHistory"]
 
+#: Temperatures this far (K) outside the fitted range do not count as extrapolation.
+_T_MARGIN = 0.5
 # Gauss-Legendre nodes for the quadrature of ramps (see _partial).
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(16)
 
@@ -104,16 +106,21 @@ class FlowLaw:
         return np.exp(ln)
 
     def check_range(self, T) -> None:
-        """Warn when T lies outside the temperatures the viscosity law was fitted to."""
+        """Warn when T lies outside the temperatures the viscosity law was fitted to.
+
+        The range is that of the measured temperatures; a margin of 0.5 K (the step to which
+        the loaders round a hold's nominal temperature) keeps a set point such as 65 °C from
+        warning against a hold measured at 64.96 °C.
+        """
         if self.T_range is None:
             return
         import warnings
 
         T = np.atleast_1d(np.asarray(T, dtype=float))
         lo, hi = self.T_range
-        if T.min() < lo - 1e-9 or T.max() > hi + 1e-9:
-            warnings.warn(f"eta_m evaluated at {T.min() - 273.15:.1f}-{T.max() - 273.15:.1f} °C,"
-                          f" outside its fitted range {lo - 273.15:.1f}-{hi - 273.15:.1f} °C",
+        if T.min() < lo - _T_MARGIN or T.max() > hi + _T_MARGIN:
+            warnings.warn(f"eta_m evaluated at {T.min() - 273.15:.2f}-{T.max() - 273.15:.2f} "
+                          f"°C, outside its fitted range {lo - 273.15:.2f}-{hi - 273.15:.2f} °C",
                           ExtrapolationWarning, stacklevel=3)
 
 
