@@ -16,7 +16,8 @@ their converged errors, t85 against temperature for the wet film (γ/η0 = 7.9e2
 Q = 193 kJ/mol) and the dry film from the card of data/plga-dry.
 
 Writes benchmarks/results/healing_work_precision.{txt,json,png}. About 15 min on 2 cores.
-Usage: python benchmarks/healing_work_precision.py [--reuse]  (--reuse: re-plot the json)
+Usage: python benchmarks/healing_work_precision.py [--reuse | --retable]
+(--reuse: re-plot the json; --retable: re-measure only the table level, after a new table)
 """
 
 from __future__ import annotations
@@ -240,9 +241,14 @@ def main() -> None:
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--reuse", action="store_true")
+    ap.add_argument("--retable", action="store_true")
     args = ap.parse_args()
     path = OUT.with_suffix(".json")
-    data = json.loads(path.read_text()) if args.reuse else measure()
+    data = json.loads(path.read_text()) if args.reuse or args.retable else measure()
+    if args.retable:
+        for g in data["geometries"].values():
+            g["table"] = _table(g["aspect"], g["thickness"])
+        data["table_lookups_per_s"] = _table_speed()
     write_text_atomic(path, json.dumps(data, indent=1) + "\n")
     write_text_atomic(OUT.with_suffix(".txt"), report(data))
     write_bytes_atomic(OUT.with_suffix(".png"), plot(data))

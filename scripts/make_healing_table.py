@@ -29,7 +29,7 @@ ASPECT = [0.35, 0.5, 0.7, 1.0, 1.5, 2.2, 3.3, 5.0, 7.5, 10.0]
 THICKNESS = [1.5, 2.2, 3.5, 6.0, 11.0, 20.0]
 FRACTIONS = [0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5, 0.55, 0.6, 0.65, 0.7,
              0.75, 0.8, 0.85, 0.9, 0.95, 0.97, 0.99]
-RESOLUTION = film.Resolution(n=16, rtol=1e-3)
+RESOLUTION = film.Resolution(n=16, rtol=3e-4)
 OUT = Path(__file__).resolve().parents[1] / "src/plgafit/healing/data/master_curves.json"
 
 
@@ -92,7 +92,8 @@ def main() -> None:
                 checks.append({"aspect": a, "thickness": h, "fraction": f, "rel_error": err})
     worst = max((abs(c["rel_error"]) for c in checks), default=float("nan"))
     # the stated error: the worst off-grid interpolation error plus the resolution's own
-    # error (about 1e-3 at n = 16, rtol = 1e-3: benchmarks/healing_work_precision.py)
+    # error (at n = 16, rtol = 3e-4: 3.5e-4 for the Fig. 5a pore, 6.3e-4 at a0/b0 = 1 and
+    # 1.6e-3 at a0/b0 = 20, so about 1e-3 up to a0/b0 = 10; benchmarks/healing_work_precision.py)
     data["interpolation_error"] = float(worst + 1e-3)
     data["checks"] = checks
     log.info("worst off-grid interpolation error %.3g over %d checks", worst, len(checks))
