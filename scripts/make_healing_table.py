@@ -3,8 +3,9 @@
 Runs the nonlinear level (:func:`plgafit.healing.film.simulate`) for every a0/b0 and H0/b0 of
 the grid below, inside the paper's free-slip wall at S0 = 10 a0, and stores τ = ξ/V0^(1/3) at
 the healing fractions of ``FRACTIONS``. It then runs fresh nonlinear cases at the centres of
-cells of the grid and stores the worst relative difference between the interpolated and the
-fresh τ as the table's stated error. Two worker processes (this machine has 2 cores).
+every other cell in a0/b0 and every cell in H0/b0, and stores the worst relative difference
+between the interpolated and the fresh τ as the table's stated error. Two worker processes
+(this machine has 2 cores).
 
 Usage: python scripts/make_healing_table.py [--quick]   (--quick: a 3 x 3 grid, for testing)
 """
@@ -26,7 +27,7 @@ from plgafit.healing import film
 log = logging.getLogger("make_healing_table")
 
 ASPECT = [0.35, 0.5, 0.7, 1.0, 1.5, 2.2, 3.3, 5.0, 7.5, 10.0]
-THICKNESS = [1.5, 2.2, 3.5, 6.0, 11.0, 20.0]
+THICKNESS = [1.5, 2.2, 3.5, 6.0, 9.0, 14.0, 20.0]
 FRACTIONS = [0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5, 0.55, 0.6, 0.65, 0.7,
              0.75, 0.8, 0.85, 0.9, 0.95, 0.97, 0.99]
 RESOLUTION = film.Resolution(n=16, rtol=3e-4)
@@ -79,7 +80,7 @@ def main() -> None:
     table = MasterCurves(data)
     la, lh = np.log(aspect), np.log(thickness)
     centres = [(float(np.exp(0.5 * (la[i] + la[i + 1]))), float(np.exp(0.5 * (lh[j] + lh[j + 1]))))
-               for i in range(0, len(aspect) - 1, 2) for j in range(0, len(thickness) - 1, 2)]
+               for i in range(0, len(aspect) - 1, 2) for j in range(len(thickness) - 1)]
     checks = []
     with ProcessPoolExecutor(max_workers=2) as pool:
         for a, h, t, _, _ in pool.map(run, centres):

@@ -82,6 +82,17 @@ def test_profiles_at_requested_times():
     assert json.dumps(res.summary())          # JSON-safe, with the profiles
 
 
+def test_profiles_are_refused_by_the_table_and_move_auto_to_nonlinear():
+    from plgafit.errors import UsageError
+
+    law = FlowLaw(gamma_over_eta=1e-12)
+    h = TemperatureHistory.isothermal(330.0)
+    with pytest.raises(UsageError, match="no surface profiles"):
+        heal(FIG9, law, h, level="table", profiles=[1e6])
+    res = heal(FIG9, law, h, rtol=0.02, profiles=[1e6])    # auto would take the table
+    assert res.level == "nonlinear" and 1e6 in res.profiles
+
+
 def test_cli_nonlinear_json_and_plot(tmp_path, capsys):
     from plgafit.cli import main
 

@@ -15,7 +15,8 @@ Levels (``level=``):
     b0/a0 → 0, for any initial profile; free-slip or no-slip base.
 ``nonlinear``
     The full free-boundary problem by an axisymmetric boundary-integral method
-    (:mod:`plgafit.healing.film`): any slope, free-slip substrate, free-slip wall at S0.
+    (:mod:`plgafit.healing.film`): any slope for a0/b0 >= 0.3, free-slip substrate, free-slip
+    wall at S0; the depth is measured from the surface at the wall.
 ``table``
     Master curves precomputed with ``nonlinear`` and interpolated
     (:mod:`plgafit.healing.table`).
@@ -214,6 +215,11 @@ def heal(geometry: PoreGeometry, law: FlowLaw, history: TemperatureHistory, *,
     prof_t = tuple(float(t) for t in np.atleast_1d(profiles)) if len(np.atleast_1d(profiles)) \
         else ()
     prof_xi = tuple(float(x) for x in history.xi(law, np.asarray(prof_t))) if prof_t else ()
+    if prof_t and chosen in ("sphere", "table"):
+        if level != "auto":
+            raise UsageError(f"the {chosen} level has no surface profiles; use level="
+                             "'nonlinear' (or 'linear' for a shallow pore)")
+        chosen, reason = "nonlinear", reason + "; surface profiles asked: the nonlinear level"
     shapes: dict[float, tuple[np.ndarray, np.ndarray]] = {}
     if chosen == "sphere":
         from plgafit.healing import sphere
