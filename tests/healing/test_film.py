@@ -120,6 +120,8 @@ def test_deep_pore_departs_from_the_small_slope_theory(fig5a):
     # the small-slope theory knows nothing of b0 (PHYSICS.md §3); at b0/a0 = 2.8 the full
     # problem heals about 19 % slower at 85 %: far outside the 1 % of the shallow pore
     assert run.events[-1] / lin - 1.0 > 0.1
+    # free slip conserves the volume exactly; at n = 16, rtol = 1e-3 the benchmark measures
+    # 1.0e-4 V0 on this pore, so 2e-4 leaves a factor 2 for the fillet radius
     assert run.volume_drift < 2e-4
 
 

@@ -72,9 +72,13 @@ def test_profiles_at_requested_times():
     assert sorted(res.profiles) == [1e6, 4e6]
     for t, (r, z) in res.profiles.items():
         depth = np.interp(t, res.curve_t, res.curve_depth)
-        # the profile's axis depth, from its own surface at the wall, is the curve's depth
+        # the profile's axis depth, from its own surface at the wall, is the curve's depth;
+        # the curve is interpolated linearly between accepted steps, whose depth changes by
+        # up to ~1e-2 b0 here, so its chord error is a few 1e-3 at most
         assert (z[-1] - z[0]) / FIG9.b0 == pytest.approx(depth, abs=2e-3)
-        # liquid volume under the profile: conserved (free slip), to the run's drift
+        # liquid volume under the profile: conserved (free slip). The drift of this run is
+        # below 1e-3 V0, and V0 is 1/536 of the liquid in the wall, so 2e-4 of the liquid is
+        # what the trapezoid rule on the nodes (second order, ~60 nodes) leaves
         V = np.trapezoid(z * 2 * math.pi * r, r)
         S0 = 10 * FIG9.a0
         V_init = math.pi * S0**2 * FIG9.H0 - FIG9.V0

@@ -212,8 +212,7 @@ def heal(geometry: PoreGeometry, law: FlowLaw, history: TemperatureHistory, *,
     chosen, reason = choose_level(geometry, level, rtol)
     a0 = geometry.a0
     notes: list[str] = []
-    prof_t = tuple(float(t) for t in np.atleast_1d(profiles)) if len(np.atleast_1d(profiles)) \
-        else ()
+    prof_t = tuple(float(t) for t in np.atleast_1d(profiles))
     prof_xi = tuple(float(x) for x in history.xi(law, np.asarray(prof_t))) if prof_t else ()
     if prof_t and chosen in ("sphere", "table"):
         if level != "auto":

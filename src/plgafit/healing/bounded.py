@@ -39,7 +39,9 @@ def _modes(S0_over_a0: float, H_over_a0: float, base: str, n_modes: int):
     c0 = 2.0 / S**2 * (1.0 / 3.0)  # (2/S²) ∫0^1 sqrt(1 − r²) r dr
     rate = 0.5 * k * growth_factor(k * H_over_a0, base) if math.isfinite(H_over_a0) \
         else 0.5 * k
-    return c0, c, rate
+    # the wall datum subtracts the surface at r = S0: weights 1 − J0(k S0) (J1(k S0) = 0)
+    wall = c * (1.0 - j0(k * S))
+    return c0, c, rate, wall
 
 
 def _n_modes(S0_over_a0: float, n_modes: int | None) -> int:
@@ -70,15 +72,12 @@ def depth_ratio_bounded(tau, H_over_a0: float = math.inf, S0_over_a0: float = 10
     tau = np.atleast_1d(np.asarray(tau, dtype=float))
     if S0_over_a0 <= 1.0:
         raise PlgafitError(f"the wall (S0/a0 = {S0_over_a0}) must lie outside the pore")
-    c0, c, rate = _modes(float(S0_over_a0), float(H_over_a0), base,
-                         _n_modes(S0_over_a0, n_modes))
+    c0, c, rate, wall = _modes(float(S0_over_a0), float(H_over_a0), base,
+                               _n_modes(S0_over_a0, n_modes))
     if datum not in ("initial", "wall"):
         raise PlgafitError(f"datum must be 'initial' or 'wall', not {datum!r}")
     if datum == "wall":
-        from scipy.special import j0, jn_zeros
-
-        k = jn_zeros(1, c.size) / S0_over_a0
-        out = np.exp(-np.outer(tau, rate)) @ (c * (1.0 - j0(k * S0_over_a0)))
+        out = np.exp(-np.outer(tau, rate)) @ wall
     else:
         out = c0 + np.exp(-np.outer(tau, rate)) @ c
     out[tau == 0] = 1.0

@@ -216,8 +216,8 @@ def _piece_operator(x0, s0, piece, fields, signs, single_layer_field: int | None
     out_f = [np.zeros((2, P, t.size)) for _ in fields]
     out_t0 = np.zeros((2, 2, P))
 
-    def add(ti, tq, w, rows):
-        """Accumulate source points tq (weights w) for target rows; rows None = all."""
+    def add(tq, w, rows):
+        """Accumulate source points tq (weights w) for the targets ``rows`` (None: all)."""
         g = piece.at(tq)
         w = w * g["jac"]
         ring = w * g["r"]
@@ -254,11 +254,12 @@ def _piece_operator(x0, s0, piece, fields, signs, single_layer_field: int | None
                 out_f[fi][:] += kb @ fields[fi].c
         else:
             if contrib_sl is not None:
-                np.add.at(out_sl, (slice(None), ti), contrib_sl.reshape(2, -1))
+                np.add.at(out_sl, (slice(None), rows), contrib_sl.reshape(2, -1))
             for a in range(2):
                 for b_ in range(2):
-                    np.add.at(out_t0[a, b_], ti, contrib_t0[a, b_].ravel())
-            S = csr_matrix((np.ones(ti.size), (ti, np.arange(ti.size))), shape=(P, ti.size))
+                    np.add.at(out_t0[a, b_], rows, contrib_t0[a, b_].ravel())
+            S = csr_matrix((np.ones(rows.size), (rows, np.arange(rows.size))),
+                           shape=(P, rows.size))
             for fi, k in enumerate(blocks):
                 for j in range(2):
                     kb = (S.multiply(k[j].ravel()[None, :]).tocsr() @ B).toarray()
@@ -268,7 +269,7 @@ def _piece_operator(x0, s0, piece, fields, signs, single_layer_field: int | None
     tq = (ta[:, None] + (tb - ta)[:, None] * _GX[None, :]).ravel()
     wq = ((tb - ta)[:, None] * _GW[None, :]).ravel()
     mask = np.repeat(~near, _NG, axis=1)
-    add(None, tq, np.where(mask, wq[None, :], 0.0), None)
+    add(tq, np.where(mask, wq[None, :], 0.0), None)
     # near pairs: a finer rule, graded towards the target where it is an end of the element
     ip, ie = np.nonzero(near)
     if ip.size:
@@ -276,7 +277,7 @@ def _piece_operator(x0, s0, piece, fields, signs, single_layer_field: int | None
         tn = ta[ie][:, None] + (tb - ta)[ie][:, None] * x
         wn = (tb - ta)[ie][:, None] * w
         ti = np.repeat(ip, x.shape[1])
-        add(ti, tn.ravel(), wn.ravel(), ti)
+        add(tn.ravel(), wn.ravel(), ti)
     return out_sl, out_f, out_t0
 
 
@@ -417,17 +418,17 @@ def _initial_curve(a: float, b: float, H: float, R: float, rho: float, m: int = 
     return s, np.abs(np.concatenate(k_all)), points
 
 
-def _spacing(s, r, z, nr, km_abs, ell: float, H: float, res: Resolution, s_rim: float):
-    """The target node spacing along the curve (see the module docstring)."""
+def _spacing(s, r, z, nr, km_abs, H: float, res: Resolution, s_rim: float):
+    """The target node spacing along the curve, lengths in units of ℓ (module docstring)."""
     n = res.n
     alpha = eps = 4.0 / n
-    h = np.minimum(ell / n + eps * np.maximum(s - s_rim, 0.0), 0.5 * max(H, ell))
+    h = np.minimum(1.0 / n + eps * np.maximum(s - s_rim, 0.0), 0.5 * max(H, 1.0))
     with np.errstate(divide="ignore", invalid="ignore"):
         h = np.minimum(h, alpha / km_abs)
         ring = np.where(np.abs(nr) > 0.05, 0.5 * r / np.abs(nr), np.inf)
-    h = np.minimum(h, np.maximum(z, 1e-3 * ell))       # the image is 2z away
-    h = np.minimum(h, np.maximum(ring, 1e-3 * ell))    # neighbouring rings on a narrow wall
-    h = np.maximum(np.where(np.isfinite(h), h, ell / n), 2e-5 * ell)
+    h = np.minimum(h, np.maximum(z, 1e-3))       # the image is 2z away
+    h = np.minimum(h, np.maximum(ring, 1e-3))    # neighbouring rings on a narrow wall
+    h = np.maximum(np.where(np.isfinite(h), h, 1.0 / n), 2e-5)
     return _lipschitz(s, h, eps)
 
 
@@ -454,7 +455,7 @@ def _initial_nodes(a, b, H, S0, rho, res: Resolution):
     r, z = points(s)
     nr = np.gradient(z, s)           # n_r = dz/ds along the curve
     s_rim = float(np.interp(a + rho, r, s))
-    h = _spacing(s, r, z, nr, km, 1.0, H, res, s_rim)
+    h = _spacing(s, r, z, nr, km, H, res, s_rim)
     r, z = points(_place(s, h))
     r[0], r[-1] = 0.0, S0
     return r, z, s_rim
@@ -468,7 +469,7 @@ def _remesh(surf: _Surface, H: float, res: Resolution, s_rim: float, force: bool
                          t[-1:]])
     g = surf.at(tq)
     s = np.concatenate([[0.0], np.cumsum(0.5 * (g["jac"][1:] + g["jac"][:-1]) * np.diff(tq))])
-    h = _spacing(s, g["r"], g["z"], g["nr"], np.abs(g["km"]), 1.0, H, res, s_rim)
+    h = _spacing(s, g["r"], g["z"], g["nr"], np.abs(g["km"]), H, res, s_rim)
     s_nodes = s[::m]
     q = np.diff(s_nodes) / np.interp(0.5 * (s_nodes[1:] + s_nodes[:-1]), s, h)
     if not force and 0.5 < q.min() and q.max() < 1.5:
