@@ -2,10 +2,11 @@
 
 Runs the nonlinear level (:func:`plgafit.healing.film.simulate`) for every a0/b0 and H0/b0 of
 the grid below, inside the paper's free-slip wall at S0 = 10 a0, and stores τ = ξ/V0^(1/3) at
-the healing fractions of ``FRACTIONS``. It then runs fresh nonlinear cases at the centres of
-every other cell in a0/b0 and every cell in H0/b0, and stores the worst relative difference
-between the interpolated and the fresh τ as the table's stated error. Two worker processes
-(this machine has 2 cores).
+the healing fractions of ``FRACTIONS``, with the depth measured from the initial free
+surface (the default datum of :func:`plgafit.healing.film.simulate`). It then runs fresh
+nonlinear cases at the centres of every other cell in a0/b0 and every cell in H0/b0, and
+stores the worst relative difference between the interpolated and the fresh τ as the table's
+stated error. Two worker processes (this machine has 2 cores).
 
 Usage: python scripts/make_healing_table.py [--quick]   (--quick: a 3 x 3 grid, for testing)
 """
@@ -68,7 +69,8 @@ def main() -> None:
         "resolution": {"n": RESOLUTION.n, "rtol": RESOLUTION.rtol},
         "S0_over_a0": 10.0,
         "fillet": 0.03,
-        "datum": "depth on the axis from the free surface at the wall",
+        "datum": "initial",
+        "datum_text": "depth on the axis from the initial free surface z = H0",
         "aspect": aspect, "thickness": thickness, "fractions": FRACTIONS,
         "tau": [[tau[a, h] for h in thickness] for a in aspect],
         "stopped": stopped,

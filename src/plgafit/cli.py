@@ -97,34 +97,42 @@ def _cmd_card(args) -> int:
     import math
     from pathlib import Path
 
-    from plgafit.atomic import write_text_atomic
-    from plgafit.card import write_card
+    from plgafit.atomic import check_output, write_all_atomic
+    from plgafit.card import card_text
     from plgafit.pipeline import card_report, characterize
 
     if not (math.isfinite(args.E_inf) and args.E_inf >= 0):
         raise UsageError(f"--E-inf must be a finite modulus >= 0 Pa, not {args.E_inf}")
-    card, fits = characterize(args.paths, prony_temperature=_celsius_to_K(args.prony_temperature),
-                              E_inf=args.E_inf)
     out = Path(args.output)
-    write_card(card, out)
+    report_path = out.with_suffix(".report.txt")
+    for path in (out, report_path):
+        check_output(path)  # before any work: never over an input (BAD_INPUTS.md O4)
+    card, fits = characterize(args.paths, prony_temperature=_celsius_to_K(args.prony_temperature),
+                              E_inf=args.E_inf, kinds=_kinds(args))
     report = card_report(card, fits)
-    write_text_atomic(out.with_suffix(".report.txt"), report)
+    outputs = [(out, card_text(card, out).encode()), (report_path, report.encode())]
+    outputs += _figures(args, fits)
+    write_all_atomic(outputs)
     if args.json:
         sys.stdout.write(json.dumps(card, indent=2, ensure_ascii=False) + "\n")
     else:
         sys.stdout.write(report)
-        sys.stdout.write(f"wrote {out} and {out.with_suffix('.report.txt')}\n")
-    _plots(args, fits)
+        sys.stdout.write(f"wrote {out} and {report_path}\n")
     return 0
 
 
-def _plots(args, fits) -> None:
+def _figures(args, fits) -> list[tuple]:
+    """``(path, PNG bytes)`` of the fit figures for ``--plot DIR`` (the folder is created)."""
     if not getattr(args, "plot", None):
-        return
-    from plgafit.plotting import save_fit_figures
+        return []
+    from pathlib import Path
 
-    for path in save_fit_figures(fits, args.plot):
-        logger.info("wrote %s", path)
+    from plgafit.plotting import fit_figures
+
+    figures = fit_figures(fits)
+    folder = Path(args.plot)
+    folder.mkdir(parents=True, exist_ok=True)
+    return [(folder / name, png) for name, png in figures]
 
 
 _FIT_KINDS = {
@@ -141,12 +149,16 @@ def _cmd_fit(args) -> int:
     options = {}
     if args.command == "fit-tga":
         options["tga_window"] = _window(args.window)
-    frag, fits = fragment(args.paths, _FIT_KINDS[args.command], **options)
+    frag, fits = fragment(args.paths, _FIT_KINDS[args.command], kinds=_kinds(args), **options)
+    figures = _figures(args, fits)
+    if figures:
+        from plgafit.atomic import write_all_atomic
+
+        write_all_atomic(figures)
     if args.json:
         sys.stdout.write(json.dumps(frag, indent=2, ensure_ascii=False) + "\n")
     else:
         sys.stdout.write(card_report(frag, fits))
-    _plots(args, fits)
     return 0 if all(getattr(f, "success", True) for f in _flat(fits)) else 1
 
 
@@ -353,6 +365,37 @@ def _cmd_heal(args) -> int:
     return 0
 
 
+def _inputs(args) -> list[str]:
+    """The files and folders a command reads: no output may replace one of them."""
+    out: list[str] = []
+    for name in ("paths", "card", "history"):
+        value = getattr(args, name, None)
+        if value:
+            out += value if isinstance(value, list) else [value]
+    return out
+
+
+def _kinds(args) -> dict[str, str] | None:
+    """``--kind`` as {path or "*": kind}: ``KIND`` for every file, ``PATH=KIND`` for one."""
+    from plgafit.types import KINDS
+
+    if not getattr(args, "kind", None):
+        return None
+    out = {}
+    for item in args.kind:
+        path, sep, kind = item.rpartition("=")
+        if kind not in KINDS:
+            raise UsageError(f"--kind {item!r}: unknown kind {kind!r}; expected one of "
+                             f"{', '.join(KINDS)} (or PATH=KIND)")
+        out[path if sep else "*"] = kind
+    return out
+
+
+_KIND_HELP = ("the measurement kind of files whose content does not tell it: KIND for every "
+              "file, PATH=KIND for one file or folder (repeatable). Files in a folder that "
+              "hold no known kind are skipped with a warning")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (exposed for documentation and tests)."""
     from plgafit.io import FORMATS
@@ -380,6 +423,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="long-term modulus added to the Prony series (default 0)")
     sc.add_argument("--json", action="store_true", help="print the card instead of the report")
     sc.add_argument("--plot", metavar="DIR", help="write the fit figures into DIR")
+    sc.add_argument("--kind", action="append", metavar="[PATH=]KIND", help=_KIND_HELP)
     sc.set_defaults(func=_cmd_card)
     for verb, kinds in _FIT_KINDS.items():
         sf = sub.add_parser(verb, help=f"fit {' and '.join(k.replace('_', ' ') for k in kinds)}"
@@ -387,6 +431,7 @@ def build_parser() -> argparse.ArgumentParser:
         sf.add_argument("paths", nargs="+", metavar="PATH", help="files or folders")
         sf.add_argument("--json", action="store_true", help="print a card fragment")
         sf.add_argument("--plot", metavar="DIR", help="write the fit figures into DIR")
+        sf.add_argument("--kind", action="append", metavar="[PATH=]KIND", help=_KIND_HELP)
         if verb == "fit-tga":
             sf.add_argument("--window", default="3600", metavar="SECONDS|all",
                             help="fit the first SECONDS of each hold (default 3600, the "
@@ -450,10 +495,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     def _one_line(message, category, filename, lineno, file=None, line=None):
         sys.stderr.write(f"plgafit: warning: {' '.join(str(message).split())}\n")
 
-    warnings.showwarning = _one_line
+    shown, warnings.showwarning = warnings.showwarning, _one_line
+    command = "plgafit"
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
+        command = args.command or command
         logging.basicConfig(
             level=logging.WARNING - 10 * min(args.verbose, 2),
             format="%(levelname)s %(name)s: %(message)s", stream=sys.stderr,
@@ -461,10 +508,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command is None:
             parser.print_help(sys.stderr)
             return 2
-        return args.func(args)
+        from plgafit.atomic import protect_inputs
+
+        with protect_inputs(_inputs(args)):
+            return args.func(args)
     except PlgafitError as exc:
         sys.stderr.write(f"plgafit: error: {' '.join(str(exc).split())}\n")
         return exc.exit_code
+    except BrokenPipeError:
+        return 0
     except OSError as exc:
         where = f"{exc.filename}: " if exc.filename else ""
         sys.stderr.write(f"plgafit: error: {where}{exc.strerror or exc}\n")
@@ -472,8 +524,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         sys.stderr.write("plgafit: interrupted\n")
         return 130
-    except BrokenPipeError:
-        return 0
+    except SystemExit:
+        raise
+    except BaseException as exc:  # a native reader's panic derives from BaseException
+        # Not a user error: a defect. One line, no traceback; every output is written
+        # atomically at the end of a command, so nothing was written.
+        text = " ".join(str(exc).split())[:300]
+        sys.stderr.write(f"plgafit: internal error in '{command}': {type(exc).__name__}: "
+                         f"{text} (nothing was written; please report this)\n")
+        logger.debug("internal error", exc_info=True)
+        return 3
+    finally:
+        warnings.showwarning = shown
 
 
 if __name__ == "__main__":  # pragma: no cover

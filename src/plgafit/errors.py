@@ -14,8 +14,10 @@ __all__ = [
     "FitError",
     "LoaderError",
     "LoaderWarning",
+    "OutputError",
     "PlgafitError",
     "PlgafitWarning",
+    "UnknownKindError",
     "UsageError",
     "format_location",
 ]
@@ -105,6 +107,11 @@ class LoaderError(PlgafitError, ValueError):
         super().__init__(text)
 
 
+class UnknownKindError(LoaderError):
+    """A file holds none of the five measurement kinds plgafit reads (notes, a creep test, a
+    TGA ramp). A folder walk skips such a file with a warning; a file named alone is an error."""
+
+
 class FitError(PlgafitError, ValueError):
     """A fit cannot be made: too few points, an unidentifiable model, invalid weights.
 
@@ -114,6 +121,11 @@ class FitError(PlgafitError, ValueError):
 
 class CardError(PlgafitError, ValueError):
     """A material card is invalid: the message names the file and the JSON pointer."""
+
+
+class OutputError(PlgafitError):
+    """An output cannot be written where asked: over an input, into a folder that does not
+    exist, onto a full or read-only disk. The message names the path as the user gave it."""
 
 
 class PlgafitWarning(UserWarning):

@@ -47,18 +47,51 @@ def inspect_paths(paths: Iterable[str | Path], *, kind: str | None = None,
 # characterization: files -> fits -> material card
 
 
-def load_all(paths: Iterable[str | Path]) -> dict[str, list]:
+def load_all(paths: Iterable[str | Path], *, kinds: dict[str, str] | None = None,
+             skipped: dict[str, str] | None = None) -> dict[str, list]:
     """Load every data file named or found in the folders named, grouped by kind.
 
-    Loader warnings are collected into each measurement's ``meta.warnings`` and not repeated.
+    ``kinds`` names the kind of files whose content does not tell it: ``{"*": kind}`` for
+    every file, or ``{path: kind}`` for a file (or every file under a folder). A file found by
+    a folder walk that holds none of the five kinds (notes, a creep test) is skipped with a
+    warning, and listed in ``skipped`` (path → reason) when given; a file named alone is an
+    error. Loader warnings are collected into each measurement's ``meta.warnings``.
     """
+    from plgafit.errors import LoaderWarning, UnknownKindError
+
+    paths = [Path(p) for p in paths]
+    named = {p.resolve() for p in paths if not p.is_dir()}
     groups: dict[str, list] = {}
     for f in iter_data_files(paths):
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", PlgafitWarning)
-            m = load(f)
+        kind = _kind_of(f, kinds)
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", PlgafitWarning)
+                m = load(f, kind=kind)
+        except UnknownKindError as exc:
+            if kind is not None or f.resolve() in named:
+                raise
+            warnings.warn(f"{f}: skipped: {exc.reason}", LoaderWarning, stacklevel=2)
+            if skipped is not None:
+                skipped[str(f)] = f"not a measurement plgafit reads: {exc.reason}"
+            continue
         groups.setdefault(m.kind, []).append(m)
     return groups
+
+
+def _kind_of(f: Path, kinds: dict[str, str] | None) -> str | None:
+    """The kind ``kinds`` gives file ``f`` (the most specific path wins), or None."""
+    if not kinds:
+        return None
+    real = f.resolve()
+    best, depth = kinds.get("*"), -1
+    for key, kind in kinds.items():
+        if key == "*":
+            continue
+        p = Path(key).resolve()
+        if (p == real or p in real.parents) and len(p.parts) > depth:
+            best, depth = kind, len(p.parts)
+    return best
 
 
 def _group_from_fit(fit, unit: str, sign: int = 1, factor=None) -> dict:
@@ -113,7 +146,7 @@ def _uvalue(value: float, stderr: float | None):
 
 
 def characterize(paths: Iterable[str | Path], *, prony_temperature: float | None = None,
-                 E_inf: float = 0.0) -> tuple[dict, dict]:
+                 E_inf: float = 0.0, kinds: dict[str, str] | None = None) -> tuple[dict, dict]:
     """Run every fitter on the files found and build the material card.
 
     Parameters
@@ -124,6 +157,8 @@ def characterize(paths: Iterable[str | Path], *, prony_temperature: float | None
         Temperature (K) at which the card's Prony series is exact; default: the T_ref of τ_m.
     E_inf
         Long-term modulus (Pa) for FE codes that need one (PHYSICS.md §1); default 0.
+    kinds
+        Kinds of files whose content does not tell it (:func:`load_all`).
 
     Returns
     -------
@@ -132,12 +167,15 @@ def characterize(paths: Iterable[str | Path], *, prony_temperature: float | None
     """
     from plgafit.card import new_card, validate_card
 
-    groups = load_all(paths)
+    skipped: dict[str, str] = {}
+    groups = load_all(paths, kinds=kinds, skipped=skipped)
     if not groups:
         raise PlgafitError("no instrument files found")
     card = new_card(_inputs(groups))
     sections, fits = build_sections(groups)
     card.update(sections)
+    if skipped:
+        card.setdefault("fits", {}).setdefault("skipped", {}).update(skipped)
     prony = _prony_section(card, prony_temperature, E_inf)
     if prony is not None:
         card["prony"] = prony
@@ -150,11 +188,12 @@ def _inputs(groups: dict[str, list]) -> list[dict]:
              "format": m.meta.source.format} for ms in groups.values() for m in ms]
 
 
-def fragment(paths: Iterable[str | Path], kinds: tuple[str, ...], **options) -> tuple[dict, dict]:
-    """A card fragment (the same paths as a card) from the files of the given kinds only."""
-    groups = {k: v for k, v in load_all(paths).items() if k in kinds}
+def fragment(paths: Iterable[str | Path], wanted: tuple[str, ...], *,
+             kinds: dict[str, str] | None = None, **options) -> tuple[dict, dict]:
+    """A card fragment (the same paths as a card) from the files of the ``wanted`` kinds only."""
+    groups = {k: v for k, v in load_all(paths, kinds=kinds).items() if k in wanted}
     if not groups:
-        raise PlgafitError("no file of kind " + " or ".join(kinds) + " among the paths given")
+        raise PlgafitError("no file of kind " + " or ".join(wanted) + " among the paths given")
     sections, fits = build_sections(groups, **options)
     return dict(sections, inputs=_inputs(groups)), fits
 
@@ -396,8 +435,13 @@ def _get(card: dict, dotted: str):
 
 def card_report(card: dict, fits: dict | None = None) -> str:
     """A human report of a card (and, when given, the fit reports behind it)."""
-    lines = [f"plgafit material card (schema {card.get('schema_version', '?')}), "
-             f"{len(card.get('inputs', []))} input file(s)", ""]
+    from plgafit import __version__
+    from plgafit.atomic import MARKER
+
+    what = (f"plgafit material card (schema version {card['schema_version']})"
+            if "schema_version" in card else "plgafit card fragment (fitted sections only)")
+    lines = [f"{what}, {len(card.get('inputs', []))} input file(s); {MARKER} {__version__}",
+             ""]
     for path, label, k, unit in _DISPLAY:
         q = _get(card, path)
         if q is None:

@@ -297,7 +297,10 @@ def test_failed_write_keeps_the_old_file_and_no_temporary(tmp_path, monkeypatch)
         raise OSError("disk full")
 
     monkeypatch.setattr(os, "replace", boom)
-    with pytest.raises(OSError, match="disk full"):
+    from plgafit.errors import OutputError
+
+    # the error names the path given, not the temporary file (BAD_INPUTS.md O4)
+    with pytest.raises(OutputError, match=r"plga\.inp: cannot write: disk full"):
         abaqus.write(DRY, target)
     assert target.read_text() == "old contents\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["plga.inp"]

@@ -27,6 +27,7 @@ __all__ = [
     "SCHEMA_NAME",
     "SCHEMA_VERSION",
     "arrhenius_group",
+    "card_text",
     "coverage_factor",
     "load_card",
     "new_card",
@@ -189,13 +190,16 @@ def load_card(path: str | os.PathLike) -> dict:
     return doc
 
 
-def write_card(doc: dict, path: str | os.PathLike) -> Path:
-    """Validate, then write atomically (a temporary file in the same folder, then a rename).
+def card_text(doc: dict, where: str | os.PathLike = "<card>") -> str:
+    """The validated card as JSON text.
 
     Numbers are written with ``repr`` precision (17 significant digits), so reading the card
     back gives identical values (BAD_INPUTS.md O2).
     """
-    path = Path(path)
-    validate_card(doc, path)
-    text = json.dumps(doc, indent=2, ensure_ascii=False, allow_nan=False) + "\n"
-    return write_text_atomic(path, text)
+    validate_card(doc, where)
+    return json.dumps(doc, indent=2, ensure_ascii=False, allow_nan=False) + "\n"
+
+
+def write_card(doc: dict, path: str | os.PathLike) -> Path:
+    """Validate, then write atomically (:mod:`plgafit.atomic`: never over an input)."""
+    return write_text_atomic(path, card_text(doc, path))

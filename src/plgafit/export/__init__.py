@@ -44,7 +44,7 @@ import textwrap
 from collections.abc import Callable, Iterable, Mapping
 
 from plgafit import __version__
-from plgafit.atomic import write_text_atomic
+from plgafit.atomic import MARKER, write_text_atomic
 from plgafit.constants import ZERO_CELSIUS
 from plgafit.errors import LoaderError, UsageError
 from plgafit.models.prony import PronySeries
@@ -131,7 +131,7 @@ def _header(series: PronySeries, fmt: str, extra: Iterable[str] = (),
             provenance: Mapping[str, object] | None = None) -> list[str]:
     """The header lines every export carries (without the comment prefix)."""
     lines = [
-        f"plgafit {__version__}: Prony series export ({fmt})",
+        f"Prony series export ({fmt}), {MARKER} {__version__}",
         "Generalized Maxwell (Prony) series E(t) = E_inf + sum_i E_i exp(-t/tau_i),",
         "  (paper Eq. 13 expanded exactly; Fig. 8b; PHYSICS.md s.1). SI: Pa, s, K.",
         f"temperature_K = {series.temperature!r}",

@@ -2,7 +2,7 @@
 
 CSV::
 
-    # plgafit ...: Prony series export (CSV)
+    # Prony series export (CSV), written by plgafit ...
     # temperature_K = 323.15
     # E0_Pa = ...
     # E_inf_Pa = 0.0

@@ -24,9 +24,14 @@ motions, the null space of this interior problem, are excluded by the symmetries
 
 With free slip on the substrate and the wall the liquid volume is conserved exactly, and the
 far surface sinks by about V0/(π S0²) as the pore fills. The depth is measured on the axis
-from the surface at the wall, so it tends to zero (HEALING_NUMERICS.md: say which datum);
-:func:`plgafit.healing.bounded.depth_ratio_bounded` with ``datum="wall"`` is the small-slope
-limit of the same quantity.
+(HEALING_NUMERICS.md: say which datum) from the initial free surface z = H0 by default
+(``datum="initial"``; it tends to V0/(π S0²), b0/150 at S0 = 10 a0), or from the current
+surface at the wall (``datum="wall"``; it tends to 0). An unbounded film keeps its far surface
+at H0, and the initial datum is the closer to it: for the Fig. 5a pore τ85 moves by −0.085 %
+from S0 = 40 a0 to 10 a0 with it, by −0.67 % with the wall datum
+(benchmarks/results/healing_datum.txt; in small-slope theory +0.11 % against −0.54 % from the
+unbounded film). :func:`plgafit.healing.bounded.depth_ratio_bounded` is the small-slope limit
+of either.
 
 Discretisation
 --------------
@@ -489,8 +494,8 @@ class FilmRun:
     """The healing of one pore, in the units of the lengths given to :func:`simulate`.
 
     ``xi`` are the reduced times ξ = ∫ γ/η dt of the accepted steps and ``depth`` the depth
-    over b0 there, measured on the axis from the free surface at the wall (which sinks by
-    about V0/(π S0²) as the pore fills, so the depth tends to zero); ``events`` holds the ξ at
+    over b0 there, measured on the axis from the ``datum`` (module docstring); ``events``
+    holds the ξ at
     which each requested fraction is reached and ``profiles`` the surfaces (r, z) at the
     requested ξ. ``volume_drift`` is the largest change of the liquid volume over V0.
     """
@@ -508,6 +513,7 @@ class FilmRun:
     remeshes: int = 0
     stages: int = 0
     stopped: str = ""
+    datum: str = "initial"
 
 
 def _hermite_root(d0, d1, m0, m1, target):
@@ -521,6 +527,9 @@ def _hermite_root(d0, d1, m0, m1, target):
         return (d0 - target) / (d0 - d1)
     return brentq(herm, 0.0, 1.0, xtol=1e-14)
 
+
+#: Depth datums: the initial free surface z = H0 (the default), or the surface at the wall.
+DATUMS = ("initial", "wall")
 
 #: Narrowest pore the level accepts: below it the walls zip shut through a cusp (a0/b0 = 0.2
 #: sharpens its tip below 2e-4 b0 by a depth of 0.84 b0; 0.3 passes at 2.7e-4 b0).
@@ -621,7 +630,7 @@ def _rkc_step(f, y, f0, h: float, rho: float):
 def simulate(a0: float, b0: float, H0: float, *, S0: float | None = None, fractions=(0.85,),
              resolution: Resolution | None = None, fillet: float = 0.03, profiles=(),
              xi_max: float | None = None, progress=None, partial: bool = False,
-             max_solves: int = 20000) -> FilmRun:
+             max_solves: int = 20000, datum: str = "initial") -> FilmRun:
     """Heal a half-ellipsoidal surface pore in a free-slip film, by the axisymmetric BIM.
 
     Parameters
@@ -651,6 +660,9 @@ def simulate(a0: float, b0: float, H0: float, *, S0: float | None = None, fracti
         At a singularity the model cannot pass (a zipping tip, a pinching waist), return
         what was computed (unreached events NaN, the reason in ``stopped``) instead of
         raising FitError.
+    datum : {"initial", "wall"}
+        Where the depth is measured from: the initial free surface z = H0 (default, the
+        closer to an unbounded film), or the current surface at the wall.
 
     Returns
     -------
@@ -703,12 +715,28 @@ def simulate(a0: float, b0: float, H0: float, *, S0: float | None = None, fracti
             raise FitError("the nonlinear solver produced a non-finite velocity")
         return v, surf
 
+    if datum not in DATUMS:
+        raise UsageError(f"datum must be one of {', '.join(DATUMS)}, not {datum!r}")
+    # the depth on the axis: from the surface at the wall (index -1), or from the initial
+    # free surface z = H
+    def depth(zz):
+        return ((zz[-1] if datum == "wall" else H) - zz[0]) / b
+
+    def depth_rate(kk):
+        return ((kk[1, -1] if datum == "wall" else 0.0) - kk[1, 0]) / b
+
     y = np.stack([r, z])
     k1, surf = f(y)
     vol0 = surf.volume()
+    # volume conservation: the surface ends flat at vol0/(π S²), below H by about V0/(π S²)
+    final = (H - vol0 / (math.pi * S * S)) / b if datum == "initial" else 0.0
+    if 1.0 - fr[-1] <= final:
+        raise UsageError(f"healing fraction {fr[-1]:g} is never reached with the wall at "
+                         f"S0 = {S0 / a0:g} a0 and the depth measured from the initial surface: "
+                         f"the depth tends to {final:.3g} b0 as the surface sinks by V0/(pi S0^2)")
     V0 = 2.0 / 3.0 * math.pi * a * a * b
     drift, xi = 0.0, 0.0
-    xs, ds = [0.0], [(y[1, -1] - y[1, 0]) / b]
+    xs, ds = [0.0], [depth(y[1])]
     events = np.full(fr.size, np.nan)
     n_ev = 0
     kept: dict[float, tuple[np.ndarray, np.ndarray]] = {}
@@ -736,10 +764,9 @@ def simulate(a0: float, b0: float, H0: float, *, S0: float | None = None, fracti
             dt = step * fac
             continue
         stats["steps"] += 1
-        d0, d1 = (y[1, -1] - y[1, 0]) / b, (y1[1, -1] - y1[1, 0]) / b
+        d0, d1 = depth(y[1]), depth(y1[1])
         stats["stages"] += stages
-        m0 = step * (k1[1, -1] - k1[1, 0]) / b
-        m1 = step * (k4[1, -1] - k4[1, 0]) / b
+        m0, m1 = step * depth_rate(k1), step * depth_rate(k4)
         while n_ev < fr.size and d1 <= 1.0 - fr[n_ev]:
             events[n_ev] = xi + step * _hermite_root(d0, d1, m0, m1, 1.0 - fr[n_ev])
             n_ev += 1
@@ -769,4 +796,4 @@ def simulate(a0: float, b0: float, H0: float, *, S0: float | None = None, fracti
     log.debug("nonlinear: %s", stats)
     return FilmRun(fractions=tuple(fr), events=events * ell, xi=np.asarray(xs) * ell,
                    depth=np.asarray(ds), volume_drift=drift, profiles=kept, stopped=stopped,
-                   **stats)
+                   datum=datum, **stats)

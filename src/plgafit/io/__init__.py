@@ -26,6 +26,7 @@ import os
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 
+from plgafit.atomic import is_own_output
 from plgafit.errors import LoaderError, UsageError
 from plgafit.io import netzsch, table, trios_json, trios_lims, trios_text, ua
 from plgafit.io._assemble import ParsedFile, build
@@ -145,7 +146,9 @@ def iter_data_files(paths: Iterable[str | Path]) -> Iterator[Path]:
     """Files named, and the data files inside folders named (recursively, sorted).
 
     A folder walk takes files ending in :data:`DATA_EXTENSIONS` and leaves out hidden files,
-    READMEs and plgafit's own JSON documents (material cards, the generator's truth file).
+    READMEs and plgafit's own outputs (cards, reports, exports, the generator's truth file:
+    :func:`plgafit.atomic.is_own_output`), so that a command re-run with its outputs inside
+    its input folder does not read them as measurements (BAD_INPUTS.md O5).
     """
     for p in paths:
         p = Path(p)
@@ -164,9 +167,7 @@ def _is_data_file(f: Path) -> bool:
         return False
     if f.suffix.lower() not in DATA_EXTENSIONS or f.stem.upper().startswith(("README", "SOURCES")):
         return False
-    if f.suffix.lower() == ".json":
-        with f.open("rb") as fh:
-            head = fh.read(512)
-        if b'"schema": "plgafit.' in head or b'"schema":"plgafit.' in head:
-            return False
+    if is_own_output(f):
+        logger.info("%s: skipped, an output of plgafit", f)
+        return False
     return True

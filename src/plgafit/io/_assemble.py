@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from plgafit.constants import ZERO_CELSIUS
-from plgafit.errors import LoaderError, LoaderWarning
+from plgafit.errors import LoaderError, LoaderWarning, UnknownKindError
 from plgafit.io._table import Block, ParsedBlock
 from plgafit.io._text import TextFile
 from plgafit.types import (
@@ -437,9 +437,9 @@ def detect_kind(pf: ParsedFile) -> str:
             return kind
     other = [s.name for s in pf.steps if _UNSUPPORTED.search(s.name)]
     if other:
-        raise _err(
-            pf, f"the file holds {', '.join(repr(o) for o in other)}, which is not one of the five "
-            "measurement kinds plgafit reads",
+        raise UnknownKindError(
+            pf.path, f"the file holds {', '.join(repr(o) for o in other)}, which is not one of "
+            "the five measurement kinds plgafit reads",
             expected="stress relaxation, DMA temperature or frequency sweep, contact angle or "
             "isothermal TGA",
         )
@@ -458,11 +458,12 @@ def detect_kind(pf: ParsedFile) -> str:
         return "stress_relaxation"
     if "angle" in has:
         return "contact_angle"
-    raise _err(
-        pf, "cannot tell which measurement this file holds",
+    raise UnknownKindError(
+        pf.path, "cannot tell which measurement this file holds",
         line=pf.steps[0].block.header_line if pf.steps else None,
         expected="columns of a stress relaxation, DMA sweep, contact angle or TGA run; "
-        f"found {', '.join(names) or 'no columns'}; pass kind= to say which",
+        f"found {', '.join(names) or 'no columns'}; name the kind with --kind (command "
+        "line) or kind= (Python)",
     )
 
 
@@ -856,8 +857,9 @@ def _build_tga(pf, nan_policy, column_map):
     segments = tga_segments(t, T, pf.segment_hints, setpoints=pf.setpoints)
     iso = [i for i, s in enumerate(segments) if s.kind == "isothermal"]
     if not iso:
-        raise _err(pf, "TGA run without an isothermal hold (plgafit reads isothermal TGA; this "
-                   "run only ramps)", expected="a hold at constant temperature of at least 1 min")
+        raise UnknownKindError(pf.path, "TGA run without an isothermal hold (plgafit reads "
+                               "isothermal TGA; this run only ramps)",
+                               expected="a hold at constant temperature of at least 1 min")
     heated = [i for i in iso if segments[i].temperature > T[0] + 5.0]
     chosen = heated[0] if heated else max(iso, key=lambda i: segments[i].duration)
     seg = segments[chosen]

@@ -18,15 +18,17 @@ __all__ = ["plot_arrhenius", "plot_contact_angle", "plot_fit", "plot_loss_peaks"
            "save_healing_figure"]
 
 
-def _save(fig, path) -> Path:
-    """Render to PNG in memory and write it atomically (a failed run leaves no partial file)."""
+def figure_png(fig) -> bytes:
+    """The figure as PNG bytes, marked as a plgafit output (:data:`plgafit.atomic.MARKER`)."""
     import io
 
-    from plgafit.atomic import write_bytes_atomic
+    from plgafit import __version__
+    from plgafit.atomic import MARKER
 
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=120)
-    return write_bytes_atomic(path, buf.getvalue())
+    # the marker in the PNG text chunk lets a re-run recognise its own figures
+    fig.savefig(buf, format="png", dpi=120, metadata={"Software": f"{MARKER} {__version__}"})
+    return buf.getvalue()
 
 
 def _figure(residuals: bool = True):
@@ -211,14 +213,14 @@ def save_healing_figure(entries: list[dict], path: str | Path) -> Path:
         axes[1].set_ylabel("z [µm]")
         axes[1].set_aspect("equal", adjustable="datalim")
         axes[1].legend(fontsize="x-small")
-    return _save(fig, path)
+    from plgafit.atomic import write_bytes_atomic
+
+    return write_bytes_atomic(path, figure_png(fig))
 
 
-def save_fit_figures(fits: dict, folder: str | Path) -> list[Path]:
-    """Write a PNG per drawable fit into ``folder`` (created); returns the paths written."""
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    written = []
+def fit_figures(fits: dict) -> list[tuple[str, bytes]]:
+    """``(file name, PNG bytes)`` of every drawable fit."""
+    out = []
     for name, fit in fits.items():
         items = fit if isinstance(fit, list) else [fit]
         for i, f in enumerate(items):
@@ -226,12 +228,15 @@ def save_fit_figures(fits: dict, folder: str | Path) -> list[Path]:
             peaks = getattr(f, "details", {}).get("loss_peaks")
             if peaks:
                 figs.append(("loss_peaks", plot_loss_peaks(peaks)))
-            for stem, fig in figs:
-                if fig is None:
-                    continue
-                path = _save(fig, folder / f"{stem}.png")
-                written.append(path)
-    return written
+            out += [(f"{stem}.png", figure_png(fig)) for stem, fig in figs if fig is not None]
+    return out
 
 
+def save_fit_figures(fits: dict, folder: str | Path) -> list[Path]:
+    """Write a PNG per drawable fit into ``folder`` (created); returns the paths written."""
+    from plgafit.atomic import write_all_atomic
 
+    figures = fit_figures(fits)
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    return write_all_atomic((folder / name, png) for name, png in figures)
