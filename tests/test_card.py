@@ -267,3 +267,47 @@ def test_gamma_converges_to_31_3_with_enough_films(tmp_path):
     se = res.stderr["gamma"]
     assert se < 0.3e-3
     assert abs(res.values["gamma"] - GAMMA_TRUE) <= 3 * se
+
+
+def _non_finite_paths(node, path=""):
+    if isinstance(node, float) and not math.isfinite(node):
+        yield path
+    elif isinstance(node, dict):
+        for k, v in node.items():
+            yield from _non_finite_paths(v, f"{path}/{k}")
+    elif isinstance(node, list):
+        for i, v in enumerate(node):
+            yield from _non_finite_paths(v, f"{path}/{i}")
+
+
+def test_one_ramp_five_relaxations_sweeps_and_holds_give_a_finite_card(tmp_path):
+    """Issue 8 §3: this folder ended in 'Out of range float values are not JSON compliant:
+    nan', from a NaN dof of eta_s. One DMA specimen gives E_s without a stderr, so eta_s's
+    value has none either (never NaN), while its Q keeps the stderr of the tau_s fit."""
+    from plgafit.synth.params import ZERO_CELSIUS
+
+    protocol = Protocol(relaxation_temperatures=tuple(T + ZERO_CELSIUS for T in
+                                                      (40, 45, 50, 55, 60)),
+                        dma_samples=1, log_thin_after=10.0)
+    generate_dataset(tmp_path / "d", protocol=protocol, seed=7)
+    (tmp_path / "d" / "contact_angles.csv").unlink()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", PlgafitWarning)
+        card, _ = characterize([tmp_path / "d"])
+    write_card(card, tmp_path / "c.json")  # the JSON writer refuses NaN (allow_nan=False)
+    assert list(_non_finite_paths(card)) == []
+    eta_s = card["viscoelastic"]["eta_s"]
+    assert eta_s["at_T_ref"]["stderr"] is None and "dof" not in eta_s["at_T_ref"]
+    assert eta_s["correlation"] is None
+    assert eta_s["Q"]["stderr"] == card["viscoelastic"]["tau_s"]["Q"]["stderr"] > 0
+
+
+def test_a_non_finite_number_is_refused_with_its_pointer_before_writing(shipped, tmp_path):
+    from plgafit.card import quantity
+
+    card = json.loads(json.dumps(shipped[0]))
+    card["viscoelastic"]["eta_m"]["at_T_ref"]["dof"] = float("nan")
+    with pytest.raises(CardError, match=r"/viscoelastic/eta_m/at_T_ref/dof: nan is not a fin"):
+        write_card(card, tmp_path / "c.json")
+    assert not (tmp_path / "c.json").exists()
+    assert "dof" not in quantity(1.0, "Pa", 0.1, float("nan"))  # a NaN dof is no dof

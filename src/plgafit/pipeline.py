@@ -107,21 +107,25 @@ def _group_from_fit(fit, unit: str, sign: int = 1, factor=None) -> dict:
 
     u = fit.uvars
     ln_ref, Q, ln_pref = u["ln_at_T_ref"], u["Q"], u["ln_prefactor"]
+    known = fit.covariance is not None
+    dof = Q_dof = fit.statistics.get("nfree") or None
+    # the value's stderr is known when the fit's is and the factor's is (one DMA specimen
+    # gives E_s without a stderr: then η_s has none either, while Q keeps its own)
+    known_value = known
     if factor is not None:
         factor, factor_dof = factor
         ln_f = umath.log(factor)
+        known_value = known and math.isfinite(ln_f.s)
         ln_ref, ln_pref = ln_ref + ln_f, ln_pref + ln_f
-    known = fit.covariance is not None
-    corr = float(correlation_matrix([ln_ref, Q])[0, 1]) if known and Q.s > 0 and ln_ref.s > 0 \
-        else (0.0 if known else None)
+        dof = (welch_dof([(ln_ref.s**2 - ln_f.s**2, dof), (ln_f.s**2, factor_dof)])
+               if known_value else None)
+    corr = (float(correlation_matrix([ln_ref, Q])[0, 1]) if Q.s > 0 and ln_ref.s > 0 else 0.0) \
+        if known_value else None
     pref = math.exp(ln_pref.n)
-    dof = Q_dof = fit.statistics.get("nfree") or None
-    if factor is not None and known:
-        dof = welch_dof([(ln_ref.s**2 - ln_f.s**2, dof), (ln_f.s**2, factor_dof)])
     return arrhenius_group(
         Q=Q.n, Q_stderr=Q.s if known else None, T_ref=fit.values["T_ref"],
-        at_T_ref=math.exp(ln_ref.n), ln_at_T_ref_stderr=ln_ref.s if known else None,
-        prefactor=pref, prefactor_stderr=pref * ln_pref.s if known else None,
+        at_T_ref=math.exp(ln_ref.n), ln_at_T_ref_stderr=ln_ref.s if known_value else None,
+        prefactor=pref, prefactor_stderr=pref * ln_pref.s if known_value else None,
         correlation=corr, unit=unit, T_range=tuple(fit.details["T_range"]), sign=sign,
         flags=fit.flags, dof=dof, Q_dof=Q_dof,
     )
@@ -457,11 +461,11 @@ def card_report(card: dict, fits: dict | None = None) -> str:
         qse = f" ± {Q['stderr'] / 1e3:.3g}" if Q["stderr"] is not None else ""
         lse = g.get("ln_at_T_ref_stderr")
         rel = f" (± {100 * lse:.2g} % in ln)" if lse is not None else ""
-        corr = g["correlation"] if g["correlation"] is not None else float("nan")
+        corr = "n/a" if g["correlation"] is None else f"{g['correlation']:+.2f}"
         lines.append(f"  {label:<32} Q = {Q['value'] / 1e3:.4g}{qse} kJ/mol; "
                      f"{at['value']:.4g} {unit} at {T_ref:.2f} K{rel}; "
                      f"prefactor {g['prefactor']['value']:.3g} {unit}; "
-                     f"corr(ln ref, Q) = {corr:+.2f}")
+                     f"corr(ln ref, Q) = {corr}")
     pr = card.get("prony")
     if pr:
         terms = ", ".join(f"E={t['E']['value']:.4g} Pa tau={t['tau']['value']:.4g} s"

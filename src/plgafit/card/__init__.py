@@ -76,9 +76,10 @@ def quantity(value: float, unit: str, stderr: float | None = None,
     if not math.isfinite(v):
         raise CardError(f"<card>: a {unit} quantity is not finite ({value!r})")
     se = _finite(stderr)
+    dof = _finite(dof)
     q = {"value": v, "unit": unit, "stderr": None if se is None else se * coverage_factor(dof)}
     if dof is not None:
-        q["dof"] = float(dof)
+        q["dof"] = dof
     return q
 
 
@@ -146,6 +147,23 @@ def _pointer(path) -> str:
     return "/" + "/".join(str(p).replace("~", "~0").replace("/", "~1") for p in path)
 
 
+def _non_finite(node, path=()) -> tuple[tuple, float] | None:
+    """The path and value of the first NaN or infinity in a JSON-like tree, or None."""
+    if isinstance(node, float) and not math.isfinite(node):
+        return path, node
+    if isinstance(node, dict):
+        items = node.items()
+    elif isinstance(node, list | tuple):
+        items = enumerate(node)
+    else:
+        return None
+    for key, value in items:
+        found = _non_finite(value, (*path, key))
+        if found is not None:
+            return found
+    return None
+
+
 def validate_card(doc: Any, where: str | os.PathLike = "<card>") -> None:
     """Raise :class:`CardError` naming the JSON pointer of the first problem, if any.
 
@@ -160,6 +178,11 @@ def validate_card(doc: Any, where: str | os.PathLike = "<card>") -> None:
     if doc.get("schema_version") != SCHEMA_VERSION:
         raise CardError(f"{where}: /schema_version: found {doc.get('schema_version')!r}; this "
                         f"plgafit reads version {SCHEMA_VERSION}")
+    bad = _non_finite(doc)
+    if bad is not None:
+        path, value = bad
+        raise CardError(f"{where}: {_pointer(path)}: {value!r} is not a finite number "
+                        "(a card holds finite numbers only)")
     validator = jsonschema.Draft202012Validator(schema())
     errors = sorted(validator.iter_errors(doc), key=lambda e: (len(e.absolute_path),
                                                                list(map(str, e.absolute_path))))
