@@ -311,3 +311,24 @@ def test_a_non_finite_number_is_refused_with_its_pointer_before_writing(shipped,
         write_card(card, tmp_path / "c.json")
     assert not (tmp_path / "c.json").exists()
     assert "dof" not in quantity(1.0, "Pa", 0.1, float("nan"))  # a NaN dof is no dof
+
+
+def test_mu_is_stated_beside_eta_m_with_its_own_uncertainty(shipped):
+    v = shipped[0]["viscoelastic"]
+    mu, eta = v["mu"], v["eta_m"]
+    assert mu["poisson_ratio"] == 0.5 and mu["from"] == ["E_s", "E_r", "tau_s", "tau_m"]
+    assert mu["T_ref"]["value"] == eta["T_ref"]["value"]
+    # μ = (η_m/3)(1 + E_s τ_1/(E_r τ_m)): the SLS share is 1.4 % at 50 °C for Table 1
+    # (PHYSICS.md §5), 1.2 % at this card's T_ref of 52 °C
+    share = mu["sls_share_at_T_ref"]
+    assert 0.010 < share < 0.014
+    assert mu["at_T_ref"]["value"] == pytest.approx(eta["at_T_ref"]["value"] / 3 / (1 - share),
+                                                    rel=1e-12)
+    # the share carries ~1 % of μ, so μ's uncertainty is η_m's (E_m dominates both): the same
+    # ln stderr within 5 % and the same dof (a double-counted E_m gave dof 10 against 5)
+    assert mu["ln_at_T_ref_stderr"] == pytest.approx(eta["ln_at_T_ref_stderr"], rel=0.05)
+    assert mu["at_T_ref"]["dof"] == pytest.approx(eta["at_T_ref"]["dof"], rel=0.01)
+    from plgafit.card import schema
+
+    eta_doc = schema()["properties"]["viscoelastic"]["properties"]["eta_m"]["description"]
+    assert "Trouton" in eta_doc and "3 mu_m" in eta_doc

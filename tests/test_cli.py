@@ -114,7 +114,9 @@ def test_fit_commands_print_card_fragments_with_the_cards_paths(capsys):
         warnings.simplefilter("ignore", PlgafitWarning)
         assert main(["fit-relaxation", str(EXAMPLE), "--json"]) == 0
         frag = json.loads(capsys.readouterr().out)
-        assert set(frag["viscoelastic"]) == {"tau_m", "E_r", "eta_m"}
+        # relaxation alone gives mu without its SLS arm (E_r tau_m/3)
+        assert set(frag["viscoelastic"]) == {"tau_m", "E_r", "eta_m", "mu"}
+        assert frag["viscoelastic"]["mu"]["from"] == ["E_r", "tau_m"]
         steps = frag["fits"]["stress_relaxation"]["details"]["steps"]
         assert len(steps) == 6 and all("window_s" in s for s in steps)  # per-file details
         assert main(["fit-tga", str(EXAMPLE), "--json", "--window", "all"]) == 0

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import re
 import sys
 from collections.abc import Sequence
 
@@ -189,49 +190,107 @@ def _cmd_validate(args) -> int:
 
 
 def _cmd_export(args) -> int:
+    import math
+
     from plgafit.card import load_card
     from plgafit.pipeline import export_prony
 
+    if args.E_inf is not None and not (math.isfinite(args.E_inf) and args.E_inf >= 0):
+        raise UsageError(f"--E-inf must be a finite modulus >= 0 Pa, not {args.E_inf}")
+    if args.output is not None:
+        from plgafit.atomic import check_output
+
+        check_output(args.output)  # before any work
     card = load_card(args.card)
+    effects: list = []
     text = export_prony(card, args.format, temperature=_celsius_to_K(args.temperature),
-                        output=args.output)
+                        output=args.output, E_inf=args.E_inf, effects=effects)
     if args.output is None:
         sys.stdout.write(text)
+    else:
+        sys.stdout.write(f"wrote {args.output}\n")
+    for effect in effects:
+        if effect["t_s"] is not None:
+            sys.stderr.write(f"plgafit: {effect['text']}\n")
     return 0
 
 
-_LENGTH_SUFFIX = {"nm": 1e-9, "um": 1e-6, "µm": 1e-6, "mm": 1e-3, "m": 1.0}
+#: Plausible ranges of the healing inputs (V12: refuse the rest before any work): lengths of
+#: pores and films in this field run from nanometres (microparticle pores) to millimetres.
+_LENGTH_RANGE = {"a0": (1e-9, 1e-3), "b0": (1e-9, 1e-3), "H0": (1e-9, 1e-2)}
+_VOLUME_RANGE = (1e-27, 1e-9)      # 1 nm³ to 1 mm³
+_ASPECT_RANGE = (1e-3, 1e3)        # a0/b0
+_MAX_TEMPERATURES = 10_000
+_QUANTITY = re.compile(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([A-Za-zµμ]+)?"
+                       r"\s*(\^?3|³)?\s*")
 
 
 def _length(text: str, name: str, power: int = 1) -> float:
-    """A length in m (``power=3``: a volume in m³), with an optional nm/um/mm/m suffix."""
-    import math
-    import re
+    """A length in m (``power=3``: a volume in m³) from a number with its unit: 2.5um, 91.6um3.
 
-    m = re.fullmatch(r"\s*([-+0-9.eE]+)\s*(nm|um|µm|mm|m)?(3|³)?\s*", text)
+    The unit is required (a bare 25 is not 25 m): nm, um (µm), mm, cm or m; a volume takes the
+    cube, written um3, um^3 or µm³.
+    """
+    import math
+
+    from plgafit.units import parse_unit
+
+    what = "volume" if power == 3 else "length"
+    example = "91.6um3" if power == 3 else "2.5um"
+    m = _QUANTITY.fullmatch(text)
     if not m:
-        raise UsageError(f"--{name}: a length such as 2.5um or 2.5e-6 was expected, not {text!r}")
-    value = float(m.group(1)) * _LENGTH_SUFFIX[m.group(2) or "m"] ** power
-    if not (math.isfinite(value) and value > 0):
-        raise UsageError(f"--{name} must be positive, not {text!r}")
+        raise UsageError(f"--{name}: a {what} with its unit such as {example} was expected, "
+                         f"not {text!r}")
+    if m.group(2) is None:
+        raise UsageError(f"--{name} {text}: the {what} has no unit; write it with one, such as "
+                         f"{example} (nm, um, mm, cm or m{'³' if power == 3 else ''})")
+    if (m.group(3) is not None) != (power == 3):
+        raise UsageError(f"--{name} {text}: a {what} was expected, such as {example}")
+    try:
+        unit = parse_unit(m.group(2), "length")
+    except ValueError:
+        raise UsageError(f"--{name} {text}: unknown unit {m.group(2)!r}; expected nm, um, mm, "
+                         "cm or m" + (" cubed (um3)" if power == 3 else "")) from None
+    value = float(m.group(1)) * unit.scale**power
+    lo, hi = _VOLUME_RANGE if power == 3 else _LENGTH_RANGE[name]
+    if not (math.isfinite(value) and lo <= value <= hi):
+        unit_text = "m3" if power == 3 else "m"
+        raise UsageError(f"--{name} {text} = {value:.3g} {unit_text} is outside the plausible "
+                         f"range {lo:g}-{hi:g} {unit_text} for a pore or film")
+    return value
+
+
+def _aspect(value: float) -> float:
+    import math
+
+    lo, hi = _ASPECT_RANGE
+    if not (math.isfinite(value) and lo <= value <= hi):
+        raise UsageError(f"--aspect {value!r}: the aspect ratio a0/b0 must lie in {lo:g}-{hi:g}")
     return value
 
 
 def _temperatures(text: str) -> list[float]:
-    """°C: one value, a comma list, or start:stop:step (stop included)."""
-    import numpy as np
+    """°C: one value, a comma list, or start:stop:step (stop included); at most 10,000."""
+    import math
 
     try:
-        if ":" in text:
-            a, b, c = (float(x) for x in text.split(":"))
-            if c <= 0 or b < a:
-                raise ValueError
-            values = list(np.arange(a, b + 0.5 * c, c))
-        else:
-            values = [float(x) for x in text.split(",")]
+        parts = [float(x) for x in text.split(":" if ":" in text else ",")]
     except ValueError:
+        parts = []
+    if not parts or (":" in text and not (len(parts) == 3 and parts[2] > 0
+                                          and math.isfinite(parts[1] - parts[0])
+                                          and parts[1] >= parts[0])):
         raise UsageError(f"--temperature: one value, a list '37,45,53' or 'start:stop:step' in "
-                         f"°C was expected, not {text!r}") from None
+                         f"°C was expected, not {text!r}")
+    if ":" in text:
+        a, b, c = parts
+        n = math.floor((b - a) / c + 0.5) + 1
+        values = [a + i * c for i in range(n)] if n <= _MAX_TEMPERATURES else []
+    else:
+        values, n = parts, len(parts)
+    if n > _MAX_TEMPERATURES:
+        raise UsageError(f"--temperature {text}: {n:.3g} temperatures; at most "
+                         f"{_MAX_TEMPERATURES} are computed in one run")
     return [_celsius_to_K(str(v)) for v in values]
 
 
@@ -294,26 +353,47 @@ class _ProgressBar:
             sys.stderr.flush()
 
 
-def _cmd_heal(args) -> int:
-    from plgafit.healing import FlowLaw, PoreGeometry, TemperatureHistory, heal
+def _flow_law(args):
+    """The material of ``plgafit heal``: a card, or the shear-viscosity options."""
+    from plgafit.healing import FlowLaw
 
     if args.card:
         from plgafit.card import load_card
 
-        law = FlowLaw.from_card(load_card(args.card))
-    elif args.gamma_over_eta is not None:
-        law = (FlowLaw.from_rate_prefactor(args.gamma_over_eta, args.Q) if args.Q is not None
-               else FlowLaw(gamma_over_eta=args.gamma_over_eta))
-    elif args.gamma is not None and args.eta0 is not None and args.Q is not None:
-        law = FlowLaw.from_prefactor(args.gamma, args.eta0, args.Q)
-    else:
-        raise UsageError("give the material: --card, or --gamma with --eta0 and --Q, or "
-                         "--gamma-over-eta (with --Q for an Arrhenius law)")
+        return FlowLaw.from_card(load_card(args.card))
+    if args.gamma_over_eta is not None:
+        return (FlowLaw.from_rate_prefactor(args.gamma_over_eta, args.Q) if args.Q is not None
+                else FlowLaw(gamma_over_eta=args.gamma_over_eta))
+    if args.gamma is not None and args.eta0 is not None and args.Q is not None:
+        return FlowLaw.from_prefactor(args.gamma, args.eta0, args.Q)
+    raise UsageError("give the material: --card, or --gamma with --eta0 and --Q, or "
+                     "--gamma-over-eta (with --Q for an Arrhenius law)")
+
+
+def _check_temperatures(law, temperatures, allow: bool) -> None:
+    """Refuse temperatures outside the material's plausible range unless ``--extrapolate``."""
+    span = law.plausible_range()
+    if span is None:
+        return
+    lo, hi = span
+    bad = [T for T in temperatures if not lo <= T <= hi]
+    if bad and not allow:
+        raise UsageError(f"temperature {bad[0] - 273.15:.6g} °C is outside the plausible range "
+                         f"{lo - 273.15:.4g}-{hi - 273.15:.4g} °C of this material "
+                         f"({law.plausible_range_text()}); give the temperature in °C, or pass "
+                         "--extrapolate to compute it anyway")
+
+
+def _cmd_heal(args) -> int:
+    from plgafit.healing import PoreGeometry, TemperatureHistory, heal
+
+    law = _flow_law(args)
     if args.volume is not None:
         if args.aspect is None or args.H0 is None:
             raise UsageError("--volume needs --aspect (a0/b0) and --H0")
-        geometry = PoreGeometry.from_volume(_length(args.volume, "volume", 3), args.aspect,
-                                            _length(args.H0, "H0"), base=args.base)
+        geometry = PoreGeometry.from_volume(_length(args.volume, "volume", 3),
+                                            _aspect(args.aspect), _length(args.H0, "H0"),
+                                            base=args.base)
     elif None not in (args.a0, args.b0, args.H0):
         geometry = PoreGeometry(_length(args.a0, "a0"), _length(args.b0, "b0"),
                                 _length(args.H0, "H0"), base=args.base)
@@ -326,9 +406,13 @@ def _cmd_heal(args) -> int:
             from None
     runs = []
     if args.history:
-        runs.append((None, _read_history(args.history)))
+        history = _read_history(args.history)
+        _check_temperatures(law, history.temperatures, args.extrapolate)
+        runs.append((None, history))
     elif args.temperature:
-        runs += [(T, TemperatureHistory.isothermal(T)) for T in _temperatures(args.temperature)]
+        temperatures = _temperatures(args.temperature)
+        _check_temperatures(law, temperatures, args.extrapolate)
+        runs += [(T, TemperatureHistory.isothermal(T)) for T in temperatures]
     else:
         raise UsageError("give --temperature (°C) or --history FILE")
     profile_times = []
@@ -338,31 +422,56 @@ def _cmd_heal(args) -> int:
         except ValueError:
             raise UsageError(f"--profile-times takes times in s such as 60,600, not "
                              f"{args.profile_times!r}") from None
+    figure = None
     out = []
     bar = _ProgressBar() if sys.stderr.isatty() else None
     for T, history in runs:
         res = heal(geometry, law, history, fractions=fractions, level=args.level,
-                   rtol=args.rtol, profiles=profile_times, progress=bar)
+                   rtol=args.rtol, profiles=profile_times, progress=bar, datum=args.datum,
+                   time_budget=args.time_budget)
         entry = {"temperature_C": None if T is None else round(T - 273.15, 6), **res.summary()}
+        if T is not None and law.viscosity is not None:
+            import math
+
+            entry["material"] = dict(entry["material"],
+                                     viscosity_Pa_s=math.exp(float(law.ln_viscosity(T))))
         out.append(entry)
     if bar is not None:
         bar.close()
+    if args.plot:
+        from plgafit.atomic import check_output
+        from plgafit.plotting import healing_figure_png
+
+        check_output(args.plot)
+        figure = healing_figure_png(out)
     if args.json:
         sys.stdout.write(json.dumps(out, indent=2) + "\n")
     else:
-        head = "  ".join(f"t({f:g}) [s]" for f in fractions)
-        sys.stdout.write(f"pore a0 = {geometry.a0:.4g} m, b0 = {geometry.b0:.4g} m, H0 = "
-                         f"{geometry.H0:.4g} m, {geometry.base} base; level {out[0]['level']} "
-                         f"({out[0]['reason']})\n  T [°C]   {head}\n")
-        for e in out:
-            T = "history" if e["temperature_C"] is None else f"{e['temperature_C']:7.2f}"
-            times = "  ".join(f"{h['t_s']:12.5g}" for h in e["healing"])
-            sys.stdout.write(f"  {T}  {times}\n")
-    if args.plot:
-        from plgafit.plotting import save_healing_figure
+        sys.stdout.write(_heal_table(geometry, fractions, out))
+    if figure is not None:
+        from plgafit.atomic import write_bytes_atomic
 
-        save_healing_figure(out, args.plot)
+        write_bytes_atomic(args.plot, figure)
     return 0
+
+
+def _heal_table(geometry, fractions, out) -> str:
+    """The text output of ``plgafit heal``: times in s with a readable unit beside them."""
+    from plgafit.units import readable_duration
+
+    first = out[0]
+    lines = [f"pore a0 = {geometry.a0 * 1e6:.4g} um, b0 = {geometry.b0 * 1e6:.4g} um, H0 = "
+             f"{geometry.H0 * 1e6:.4g} um, {geometry.base} base",
+             f"level {first['level']} ({first['reason']})",
+             f"depth datum: {first['datum']}",
+             f"viscosity: {first['material'].get('definition', first['material'].get('viscosity'))}",
+             "  T [°C]  " + "  ".join(f"{'t(' + format(f, 'g') + ')':>22}" for f in fractions)]
+    for e in out:
+        T = "history" if e["temperature_C"] is None else f"{e['temperature_C']:7.2f}"
+        times = "  ".join(f"{h['t_s']:11.4g} s {'(' + readable_duration(h['t_s']) + ')':>8}"
+                          for h in e["healing"])
+        lines.append(f"  {T}  {times}")
+    return "\n".join(lines) + "\n"
 
 
 def _inputs(args) -> list[str]:
@@ -390,6 +499,9 @@ def _kinds(args) -> dict[str, str] | None:
         out[path if sep else "*"] = kind
     return out
 
+
+#: The export formats (plgafit.export.FORMATS; not imported here, to keep --help light).
+_EXPORT_FORMATS = ("abaqus", "ansys", "lsdyna", "csv", "json")
 
 _KIND_HELP = ("the measurement kind of files whose content does not tell it: KIND for every "
               "file, PATH=KIND for one file or folder (repeatable). Files in a folder that "
@@ -442,36 +554,51 @@ def build_parser() -> argparse.ArgumentParser:
     sv.set_defaults(func=_cmd_validate)
     se = sub.add_parser("export-prony", help="write the card's Prony series for an FE code")
     se.add_argument("card", metavar="CARD")
-    se.add_argument("--format", required=True, choices=["abaqus", "ansys", "lsdyna", "csv",
-                                                        "json"])
+    se.add_argument("--format", required=True, choices=_EXPORT_FORMATS)
     se.add_argument("--temperature", metavar="CELSIUS",
                     help="temperature at which to evaluate the series (default: the card's)")
     se.add_argument("-o", "--output", metavar="FILE", help="file to write (default: stdout)")
+    se.add_argument("--E-inf", type=float, metavar="PA",
+                    help="long-term modulus for FE codes that need one (the paper's small E_3); "
+                    "its effect on the 85 %% healing time is measured and stated")
     se.set_defaults(func=_cmd_export)
     sh = sub.add_parser("heal", help="predict how fast a surface pore heals")
-    mat = sh.add_argument_group("material")
-    mat.add_argument("--card", help="material card (gamma and eta_m(T))")
+    mat = sh.add_argument_group(
+        "material (every viscosity here is the shear viscosity mu, not the uniaxial eta_m of "
+        "the card, which is 3 mu)")
+    mat.add_argument("--card", help="material card: gamma, and mu(T) = (E_s tau_1 + E_r tau_m)/3 "
+                     "from its E_s, E_r, tau_s and tau_m")
     mat.add_argument("--gamma", type=float, help="surface tension, N/m")
-    mat.add_argument("--eta0", type=float, help="viscosity prefactor, Pa s (eta = eta0 e^(Q/RT))")
+    mat.add_argument("--eta0", type=float,
+                     help="shear-viscosity prefactor, Pa s (mu = eta0 e^(Q/RT))")
     mat.add_argument("--Q", type=float, help="activation energy of the viscosity, J/mol")
     mat.add_argument("--gamma-over-eta", type=float, metavar="M_PER_S",
-                     help="gamma/eta, m/s (with --Q: the prefactor gamma/eta0)")
-    geo = sh.add_argument_group("geometry (lengths in m, or with a nm/um/mm suffix)")
-    geo.add_argument("--a0", help="pore half-width")
-    geo.add_argument("--b0", help="pore depth")
-    geo.add_argument("--H0", help="film thickness")
-    geo.add_argument("--volume", help="pore volume, m3 (or um3)")
+                     help="gamma/mu with mu the shear viscosity, m/s (with --Q: the prefactor "
+                     "gamma/mu0, e.g. the paper's wet film 7.9e21)")
+    geo = sh.add_argument_group("geometry (every length needs its unit: 2.5um, 25um, 91.6um3)")
+    geo.add_argument("--a0", help="pore half-width, e.g. 2.5um")
+    geo.add_argument("--b0", help="pore depth, e.g. 7um")
+    geo.add_argument("--H0", help="film thickness, e.g. 25um")
+    geo.add_argument("--volume", help="pore volume, e.g. 91.6um3")
     geo.add_argument("--aspect", type=float, help="a0/b0")
     geo.add_argument("--base", choices=["free-slip", "no-slip"], default="free-slip")
     sh.add_argument("--temperature", help="°C: one value, a list '37,45', or start:stop:step")
     sh.add_argument("--history", metavar="FILE",
                     help="CSV 'time [s],temperature [°C]' of breakpoints (piecewise linear)")
+    sh.add_argument("--extrapolate", action="store_true",
+                    help="compute temperatures outside the material's plausible range (its "
+                    "fitted range widened by 20 K)")
     sh.add_argument("--level", default="auto", choices=["auto", "sphere", "linear",
                                                         "nonlinear", "table"])
+    sh.add_argument("--datum", default="initial", choices=["initial", "wall"],
+                    help="depth measured from the initial free surface (default, the closest "
+                    "to an unbounded film) or from the surface at the wall S0 (nonlinear)")
     sh.add_argument("--healed", default="0.85", help="healing fractions (default 0.85)")
     sh.add_argument("--rtol", type=float, default=0.01,
                     help="relative error wanted in the healing times (default 0.01): "
                          "--level auto picks the cheapest level that meets it")
+    sh.add_argument("--time-budget", type=float, default=600.0, metavar="SECONDS",
+                    help="stop a nonlinear run that takes longer (default 600 s)")
     sh.add_argument("--profile-times", metavar="T1,T2",
                     help="times in s at which to output the surface profile (JSON, --plot)")
     sh.add_argument("--json", action="store_true", help="print JSON, one object per history")

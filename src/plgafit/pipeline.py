@@ -19,7 +19,8 @@ from plgafit.io import iter_data_files, load
 logger = logging.getLogger(__name__)
 
 __all__ = ["build_sections", "card_arrhenius", "card_report", "characterize", "export_prony",
-           "fragment", "inspect_paths", "load_all", "prony_at"]
+           "fragment", "inspect_paths", "load_all", "long_term_modulus_effect", "prony_at",
+           "shear_viscosity_entry"]
 
 
 def inspect_paths(paths: Iterable[str | Path], *, kind: str | None = None,
@@ -129,6 +130,79 @@ def _group_from_fit(fit, unit: str, sign: int = 1, factor=None) -> dict:
         correlation=corr, unit=unit, T_range=tuple(fit.details["T_range"]), sign=sign,
         flags=fit.flags, dof=dof, Q_dof=Q_dof,
     )
+
+
+def shear_viscosity_entry(rel, E_m, arm=None) -> dict:
+    """The card's ``viscoelastic.mu``: the shear viscosity μ of Eq. 13 at τ_m's T_ref.
+
+    μ = (E_s τ_1 + E_r τ_m)/3 (:func:`plgafit.models.viscoelastic.ln_shear_viscosity`), the
+    viscosity every healing level uses (PHYSICS.md §5). Consumers evaluate μ(T) from the
+    card's own E_s, E_r, τ_s and τ_m groups; this entry states it, with its stderr, at one
+    temperature.
+
+    Parameters
+    ----------
+    rel
+        The stress-relaxation FitResult (τ_m's Arrhenius law).
+    E_m
+        ``(ufloat, dof)`` of E_r = E_m.
+    arm
+        ``(E_s ufloat, τ_s FitResult, [(ufloat, dof), ...])`` of the SLS arm, the list giving
+        the moduli behind E_s besides E_m (E0 of the DMA ramps) and their dof; None without
+        the arm.
+
+    Notes
+    -----
+    The stderr of ln μ is propagated from the correlated fit variables; its dof is the
+    Welch-Satterthwaite combination of the parts each source contributes.
+    """
+    from uncertainties import umath
+
+    from plgafit.card import coverage_factor, quantity
+    from plgafit.constants import R
+
+    u = rel.uvars
+    T = float(rel.values["T_ref"])
+    ln_m = u["ln_at_T_ref"]
+    E_m, E_m_dof = E_m
+    sources = [(list(u.values()), rel.statistics.get("nfree") or None), ([E_m], E_m_dof)]
+    inner, parts = E_m, ["E_r", "tau_m"]
+    if arm is not None:
+        E_s, fit_s, moduli = arm
+        us = fit_s.uvars
+        ln_s = us["ln_at_T_ref"] + us["Q"] / R * (1.0 / T - 1.0 / fit_s.values["T_ref"])
+        inner = E_m + E_s / (1.0 + umath.exp(ln_m - ln_s))  # τ_1/τ_m = σ(ln τ_s − ln τ_m)
+        sources += [(list(us.values()), fit_s.statistics.get("nfree") or None), *(
+            ([m], d) for m, d in moduli)]
+        parts = ["E_s", "E_r", "tau_s", "tau_m"]
+    ln_mu = ln_m - math.log(3.0) + umath.log(inner)
+    share = 1.0 - E_m.n / inner.n
+    se = ln_mu.s if math.isfinite(ln_mu.s) else None
+    dof = None
+    if se is not None:
+        comp = ln_mu.error_components()
+        variance, seen = [], set()
+        for values, d in sources:
+            own = {v for x in values for v in x.error_components()} - seen
+            seen |= own
+            variance.append((sum(comp.get(v, 0.0) ** 2 for v in own), d))
+        dof = welch_dof(variance)
+    value = math.exp(ln_mu.n)
+    entry = {
+        "definition": "mu = (E_s tau_1 + E_r tau_m)/3, tau_1 = (1/tau_s + 1/tau_m)^-1: the "
+                      "shear viscosity integral_0^inf G(t) dt of Eq. 13 with G = E/3",
+        "poisson_ratio": 0.5,
+        "from": parts,
+        "T_ref": quantity(T, "K", 0.0),
+        "at_T_ref": quantity(value, "Pa s", None if se is None else value * se, dof),
+        "ln_at_T_ref_stderr": None if se is None else se * coverage_factor(dof),
+        "sls_share_at_T_ref": share,
+        "T_range": [float(x) for x in rel.details["T_range"]],
+    }
+    if arm is None:
+        entry["note"] = ("no SLS arm in the card (no E_s or tau_s): mu = E_r tau_m/3, "
+                         "1-3 % below the full mu of dry PLGA between 37 and 50 °C")
+    return entry
 
 
 def welch_dof(parts: list[tuple[float, float | None]]) -> float | None:
@@ -268,6 +342,11 @@ def build_sections(groups: dict[str, list], *, tga_window: float | None = 3600.0
             if "E_s" in visco:
                 visco["eta_s"] = _group_from_fit(arr, "Pa s", factor=(E_s_u, E_s_dof))
         card.setdefault("fits", {})["loss_peaks"] = {"peaks": peaks}
+    if "tau_m" in visco:
+        arm = None
+        if "tau_s" in visco and "E_s" in visco:
+            arm = (E_s_u, fits["dma_frequency_sweep"], [(E0, dof)])
+        visco["mu"] = shear_viscosity_entry(rel, (E_m, E_m_dof), arm)
     if visco:
         card["viscoelastic"] = visco
     if "contact_angle" in groups:
@@ -423,9 +502,15 @@ _DISPLAY = [
     ("solvent.C1", "solvent C1", 100.0, "%"),
     ("solvent.residual", "residual solvent (plateau)", 100.0, "%"),
 ]
-_GROUPS = [("viscoelastic.tau_m", "tau_m", "s"), ("viscoelastic.eta_m", "eta_m", "Pa s"),
-           ("viscoelastic.tau_s", "tau_s", "s"), ("viscoelastic.eta_s", "eta_s", "Pa s"),
+_GROUPS = [("viscoelastic.tau_m", "tau_m", "s"),
+           ("viscoelastic.eta_m", "eta_m (uniaxial, = 3 mu_m)", "Pa s"),
+           ("viscoelastic.tau_s", "tau_s", "s"),
+           ("viscoelastic.eta_s", "eta_s (uniaxial)", "Pa s"),
            ("solvent.rate", "solvent rate A", "1/s")]
+
+
+def _mu_terms(parts) -> str:
+    return " + ".join(t for p, t in (("E_s", "E_s tau_1"), ("E_r", "E_r tau_m")) if p in parts)
 
 
 def _get(card: dict, dotted: str):
@@ -466,6 +551,13 @@ def card_report(card: dict, fits: dict | None = None) -> str:
                      f"{at['value']:.4g} {unit} at {T_ref:.2f} K{rel}; "
                      f"prefactor {g['prefactor']['value']:.3g} {unit}; "
                      f"corr(ln ref, Q) = {corr}")
+    mu = _get(card, "viscoelastic.mu")
+    if mu:
+        q, lse = mu["at_T_ref"], mu["ln_at_T_ref_stderr"]
+        rel = f" (± {100 * lse:.2g} % in ln)" if lse is not None else " (no stderr)"
+        lines.append(f"  {'mu (shear, heals pores)':<32} {q['value']:.4g} Pa s at "
+                     f"{mu['T_ref']['value']:.2f} K{rel}; = ({_mu_terms(mu['from'])})/3, SLS "
+                     f"share {100 * mu['sls_share_at_T_ref']:.2g} %")
     pr = card.get("prony")
     if pr:
         terms = ", ".join(f"E={t['E']['value']:.4g} Pa tau={t['tau']['value']:.4g} s"
@@ -531,11 +623,89 @@ def prony_at(card: dict, temperature: float | None = None):
 
 
 def export_prony(card: dict, fmt: str, *, temperature: float | None = None,
-                 output: str | Path | None = None) -> str:
-    """Write the card's Prony series in an FE format; returns the text (and writes ``output``)."""
-    from plgafit.export import write
+                 output: str | Path | None = None, E_inf: float | None = None,
+                 effects: list | None = None) -> str:
+    """Write the card's Prony series in an FE format; returns the text (and writes ``output``).
 
-    formats = ("abaqus", "ansys", "lsdyna", "csv", "json")
-    if fmt not in formats:
-        raise PlgafitError(f"unknown export format {fmt!r}; expected one of {', '.join(formats)}")
-    return write(prony_at(card, temperature), fmt, output)
+    Parameters
+    ----------
+    card
+        A validated material card.
+    fmt
+        One of the export formats (:data:`plgafit.export.FORMATS`).
+    temperature
+        K; default the card's own ``prony`` section.
+    output
+        File to write (atomically); none by default.
+    E_inf
+        A long-term modulus, Pa, in place of the card's (the paper's small E_3 for FE codes
+        that need one). When it is > 0, the healing integrator measures what it does to the
+        85 % healing time (:func:`long_term_modulus_effect`); the file's header says it.
+    effects
+        If a list is given, the effect (a dict) is appended to it.
+    """
+    import dataclasses as _dc
+
+    from plgafit.export import FORMATS, write
+
+    if fmt not in FORMATS:
+        raise PlgafitError(f"unknown export format {fmt!r}; expected one of {', '.join(FORMATS)}")
+    series = prony_at(card, temperature)
+    provenance = {}
+    if E_inf is not None:
+        if not (math.isfinite(E_inf) and E_inf >= 0):
+            raise PlgafitError(f"E_inf must be a finite modulus >= 0 Pa, not {E_inf!r}")
+        series = _dc.replace(series, E_inf=float(E_inf))
+    if series.E_inf > 0:
+        effect = long_term_modulus_effect(card, series)
+        provenance["E_inf_healing_effect"] = effect["text"]
+        if effects is not None:
+            effects.append(effect)
+    return write(series, fmt, output, provenance=provenance)
+
+
+#: The pore on which an export's long-term modulus is judged: the paper's Fig. 9 pore
+#: (V0 = 91.6 µm³, a0/b0 = 2.5/7) in a 25 µm film.
+REFERENCE_PORE = {"V0": 91.6e-18, "aspect": 2.5 / 7.0, "H0": 25e-6}
+
+
+def long_term_modulus_effect(card: dict, series, fraction: float = 0.85) -> dict:
+    """What a long-term modulus E_inf does to the healing time, by the healing integrator.
+
+    The small-slope viscoelastic level (:func:`plgafit.healing.linear.viscoelastic_healing_times`,
+    correspondence principle, G = E/3) heals :data:`REFERENCE_PORE` with ``series`` as exported
+    and with the same series at E_inf = 0; a non-zero long-term modulus stops the healing where
+    it balances the capillary stress (PHYSICS.md §1). Returns ``{"E_inf_Pa", "t_exact_s",
+    "t_s" (None if the fraction is never reached), "rel_change", "plateau", "text"}``.
+    """
+    import dataclasses as _dc
+
+    from plgafit.healing import PoreGeometry
+    from plgafit.healing.linear import viscoelastic_healing_times, viscoelastic_plateau
+    from plgafit.units import readable_duration
+
+    gamma = card.get("surface", {}).get("gamma", {}).get("value")
+    if gamma is None:
+        raise PlgafitError("the card has no /surface/gamma: the effect of E_inf on healing "
+                           "needs the surface tension")
+    g = PoreGeometry.from_volume(REFERENCE_PORE["V0"], REFERENCE_PORE["aspect"],
+                                 REFERENCE_PORE["H0"])
+    exact = _dc.replace(series, E_inf=0.0)
+    t0 = float(viscoelastic_healing_times(fraction, exact, gamma, g.a0, g.H0)[0])
+    plateau = float(viscoelastic_plateau(series, gamma, g.a0, g.H0))
+    where = (f"Fig. 9 pore a0 {g.a0 * 1e6:.3g} um, b0 {g.b0 * 1e6:.3g} um, H0 "
+             f"{g.H0 * 1e6:.3g} um, {series.temperature - 273.15:.2f} degC, small-slope "
+             "viscoelastic level")
+    if plateau >= 1.0 - fraction:
+        t, rel = None, math.inf
+        text = (f"E_inf = {series.E_inf:.4g} Pa stops healing at {100 * (1 - plateau):.3g} % "
+                f"of the depth: t{100 * fraction:g} is never reached ({where})")
+        warnings.warn(text, PlgafitWarning, stacklevel=3)
+    else:
+        t = float(viscoelastic_healing_times(fraction, series, gamma, g.a0, g.H0)[0])
+        rel = t / t0 - 1.0
+        text = (f"E_inf = {series.E_inf:.4g} Pa: t{100 * fraction:g} {100 * rel:+.3g} % "
+                f"({readable_duration(t0)} -> {readable_duration(t)}), healing stops at depth "
+                f"{plateau:.3g} b0 ({where})")
+    return {"E_inf_Pa": series.E_inf, "fraction": fraction, "t_exact_s": t0, "t_s": t,
+            "rel_change": rel, "plateau": plateau, "text": text}

@@ -19,7 +19,7 @@ import numpy as np
 
 from plgafit.constants import ZERO_CELSIUS
 
-__all__ = ["DIMENSIONS", "Unit", "normalize", "parse_unit", "to_si"]
+__all__ = ["DIMENSIONS", "Unit", "normalize", "parse_unit", "readable_duration", "to_si"]
 
 
 @dataclass(frozen=True)
@@ -166,3 +166,16 @@ def _choices(dimension: str) -> str:
 def to_si(values, text: str | None, dimension: str) -> np.ndarray:
     """Convert an array in the unit ``text`` to the SI unit of ``dimension``."""
     return parse_unit(text, dimension).to_si(np.asarray(values, dtype=float))
+
+
+def readable_duration(seconds: float) -> str:
+    """A duration in the unit that reads best: 45 s, 12 min, 3.4 h, 2.1 d, 1.3 yr."""
+    import math
+
+    if not math.isfinite(seconds):
+        return str(seconds)
+    for limit, unit, size in ((120.0, "s", 1.0), (7200.0, "min", 60.0), (172800.0, "h", 3600.0),
+                              (2 * 365.25 * 86400.0, "d", 86400.0)):
+        if abs(seconds) < limit:
+            return f"{seconds / size:.3g} {unit}"
+    return f"{seconds / (365.25 * 86400.0):.3g} yr"

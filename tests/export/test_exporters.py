@@ -46,9 +46,9 @@ WITH_FLOOR = _plga(E_inf=1.5e4)
 
 CASES = [
     ("abaqus", {}),
-    ("abaqus", {"bulk": "elastic"}),
+    ("abaqus", {"bulk": "same"}),
     ("ansys", {}),
-    ("ansys", {"bulk": "elastic"}),
+    ("ansys", {"bulk": "same"}),
     ("lsdyna", {}),
     ("lsdyna", {"bulk": "same", "density": 1.3e3, "title": "PLGA 50C"}),
     ("csv", {}),
@@ -163,7 +163,7 @@ def test_abaqus_keyword_lines_and_data():
         rows = [[float(v) for v in s.split(",")] for s in data]
         assert all(all(NUMBER.match(v.strip()) for v in s.split(",")) for s in data)
         (E0, nu), *terms = rows
-        assert E0 == DRY.E0 and nu == 0.49
+        assert E0 == pytest.approx(E_S + E_R, rel=1e-15) and nu == 0.49  # Table 1, absolute
         assert [len(r) for r in terms] == [3, 3]
         assert math.fsum(r[0] for r in terms) <= 1.0  # Σ g_i ≤ 1
         for (g, k, tau), gi, ti in zip(terms, DRY.g, DRY.tau, strict=True):
@@ -173,9 +173,12 @@ def test_abaqus_keyword_lines_and_data():
 
 
 def test_ansys_commands():
-    lines = _ascii_lines(ansys.write(DRY, mat=3))
+    lines = _ascii_lines(ansys.write(DRY, mat=3, bulk="same"))
     cmds = [s for s in lines if not s.startswith("!")]
     assert cmds[0].startswith("MP,EX,3,") and cmds[1] == "MP,PRXY,3,4.8999999999999999e-01"
+    # the absolute moduli written: E0 = E_s + E_r of Table 1 (E_inf = 0), and E0 a_i = E_s, E_r
+    E0 = float(cmds[0].split(",")[3])
+    assert E0 == pytest.approx(E_S + E_R, rel=1e-15)  # 17 printed digits
     assert cmds[2] == "TB,PRONY,3,1,2,SHEAR" and cmds[4] == "TB,PRONY,3,1,2,BULK"
     for s in cmds:
         assert len(s) <= 640
@@ -185,13 +188,36 @@ def test_ansys_commands():
             values = [float(v) for v in fields[2:]]
             assert values[1::2] == list(DRY.tau)
             assert values[0::2] == pytest.approx(list(DRY.g), rel=1e-15)
-    elastic = ansys.write(DRY, bulk="elastic")
-    assert "BULK" not in [s.split(",")[-1] for s in elastic.splitlines() if s.startswith("TB,")]
+            # a_i E0 rebuild the Table 1 moduli to a few ulps (a_i and E0 each printed exactly)
+            assert [a * E0 for a in values[0::2]] == pytest.approx([E_S, E_R], rel=4e-16)
+    # the default keeps the bulk modulus elastic: no BULK table, and the header says so
+    default = ansys.write(DRY)
+    assert "BULK" not in [s.split(",")[-1] for s in default.splitlines() if s.startswith("TB,")]
+    assert "! bulk = elastic" in default and "keeps\n!   its volume" in default
     # more than three pairs continue at STLOC 7, 13, ...
     many = PronySeries(E=(1.0,) * 4, tau=(1.0, 2.0, 3.0, 4.0), temperature=T50)
     tbdata = [s for s in ansys.write(many).splitlines() if s.startswith("TBDATA")]
     assert [s.split(",")[1] for s in tbdata[:2]] == ["1", "7"]
     assert ansys.read(ansys.write(many)).tau == many.tau
+
+
+def test_abaqus_and_ansys_default_to_an_elastic_bulk_modulus():
+    # issue 8 §1: with k_i = g_i and E_inf = 0 the bulk modulus relaxes to zero and an
+    # "incompressible" film loses volume; the default now keeps K = K0 = E0/(3(1 - 2 nu))
+    text = abaqus.write(DRY)
+    assert "** bulk = elastic" in text and "so the film keeps" in text
+    data = [s for s in text.splitlines() if not s.startswith("*")]
+    assert [float(r.split(",")[1]) for r in data[1:]] == [0.0, 0.0]  # every k_i = 0
+
+
+def test_exports_state_the_shear_viscosity_of_the_series():
+    # ∫ G dt = Σ E_i τ_i / 3 (ν → 1/2) is the μ of the healing levels: from Table 1 at 50 °C,
+    # (E_s τ_1 + E_r τ_m)/3 computed here from the paper's parameters
+    tau_s = 6.6e-44 * math.exp(250e3 / (R * T50))
+    tau_m = 6.4e-32 * math.exp(206e3 / (R * T50))
+    mu = (E_S * tau_s * tau_m / (tau_s + tau_m) + E_R * tau_m) / 3
+    line = next(s for s in abaqus.write(DRY).splitlines() if "shear_viscosity_Pa_s" in s)
+    assert float(line.split("=")[1]) == pytest.approx(mu, rel=1e-14)
 
 
 @pytest.mark.parametrize("long", [True, False])
@@ -341,8 +367,8 @@ def test_invalid_series_raise_value_error_before_any_export():
         ("abaqus", lambda s: s.replace("TIME=PRONY", "TIME=RELAXATION TEST DATA"), "TIME=PRONY"),
         ("abaqus", lambda s: s.replace("temperature_K", "temp"), "temperature"),
         ("abaqus", lambda s: s.replace(", 1.2699", ", x1.2699"), "tau_i is not a number"),
-        ("abaqus", lambda s: s.replace("9.9906337808304713e-01, 9.99",
-                                       "1.9906337808304713e+00, 9.99"), "sum to more than 1"),
+        ("abaqus", lambda s: s.replace("9.9906337808304713e-01, 0.00",
+                                       "1.9906337808304713e+00, 0.00"), "sum to more than 1"),
         ("ansys", lambda s: s.replace("TB,PRONY,1,1,2,SHEAR", "TB,PRONY,1,1,3,SHEAR"), "NPTS"),
         ("ansys", lambda s: s + "TBTEMP,300\n", "temperature-dependent"),
         ("lsdyna", lambda s: s.replace("*MAT_GENERAL_VISCOELASTIC+", "*MAT_ELASTIC"),

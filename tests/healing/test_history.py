@@ -1,4 +1,4 @@
-"""Reduced time ξ = ∫ γ/η dt: exact for holds and steps, quadrature-checked for ramps.
+"""Reduced time ξ = ∫ γ/μ dt: exact for holds and steps, quadrature-checked for ramps.
 
 References: closed forms for holds and steps, scipy.integrate.quad for ramps, Eq. 7 for the
 spherical void, and the paper's wet-film numbers (§3.3).
@@ -14,14 +14,15 @@ from scipy.integrate import quad
 
 from plgafit.constants import R
 from plgafit.errors import ExtrapolationWarning, UsageError
-from plgafit.healing import FlowLaw, PoreGeometry, TemperatureHistory, heal
+from plgafit.healing import ArrheniusViscosity, FlowLaw, PoreGeometry, TemperatureHistory, heal
 
-# Dry PLGA (Table 1): η_m = E_m τ_m = 1.5e6 Pa × 6.4e-32 s e^{Q/RT}, Q = 206 kJ/mol; γ = 31 mN/m.
-DRY = FlowLaw.from_prefactor(gamma=31e-3, eta0=1.5e6 * 6.4e-32, Q=206e3)
+# Dry PLGA (Table 1) without its SLS arm: the shear viscosity μ_m = E_m τ_m/3 =
+# 1.5e6 Pa × 6.4e-32 s e^{Q/RT}/3 (PHYSICS.md §5), Q = 206 kJ/mol; γ = 31 mN/m.
+DRY = FlowLaw.from_prefactor(gamma=31e-3, eta0=1.5e6 * 6.4e-32 / 3, Q=206e3)
 
 
 def rate(T):
-    return 31e-3 / (1.5e6 * 6.4e-32 * math.exp(206e3 / (R * T)))
+    return 31e-3 / (1.5e6 * 6.4e-32 / 3 * math.exp(206e3 / (R * T)))
 
 
 def test_flow_law_in_log_space_matches_the_direct_formula():
@@ -61,8 +62,8 @@ def test_time_at_inverts_xi():
 
 
 def test_extrapolation_of_a_fitted_law_warns():
-    law = FlowLaw(gamma=31e-3, ln_eta_ref=math.log(1e8), Q=206e3, T_ref=325.0,
-                  T_range=(313.15, 338.15))
+    law = FlowLaw(gamma=31e-3, viscosity=ArrheniusViscosity(
+        ln_ref=math.log(1e8), Q=206e3, T_ref=325.0, T_range=(313.15, 338.15)))
     with pytest.warns(ExtrapolationWarning):
         TemperatureHistory.isothermal(303.15).xi(law, 1.0)
     with pytest.warns(ExtrapolationWarning):  # heal() goes through the inverse
@@ -72,8 +73,8 @@ def test_extrapolation_of_a_fitted_law_warns():
 def test_a_set_point_at_the_edge_of_the_fitted_range_does_not_warn():
     import warnings
 
-    law = FlowLaw(gamma=31e-3, ln_eta_ref=math.log(1e8), Q=206e3, T_range=(313.05, 338.11),
-                  T_ref=325.0)
+    law = FlowLaw(gamma=31e-3, viscosity=ArrheniusViscosity(
+        ln_ref=math.log(1e8), Q=206e3, T_range=(313.05, 338.11), T_ref=325.0))
     with warnings.catch_warnings():
         warnings.simplefilter("error", ExtrapolationWarning)
         # 65 °C against a hold measured at 64.96 °C: within the 0.5 K nominal rounding
@@ -88,7 +89,7 @@ def test_bad_histories_and_laws_are_usage_errors():
     with pytest.raises(UsageError):
         TemperatureHistory.isothermal(-5.0)
     with pytest.raises(UsageError):
-        FlowLaw(gamma=-1.0, ln_eta_ref=0.0)
+        FlowLaw(gamma=-1.0, viscosity=ArrheniusViscosity(ln_ref=0.0, Q=0.0, T_ref=300.0))
 
 
 def test_sphere_level_is_eq_7():
@@ -133,8 +134,8 @@ def test_heal_cli_sphere_level_and_geometry_suffixes(capsys):
 
     from plgafit.cli import main
 
-    assert main(["heal", "--gamma", "31e-3", "--eta0", str(1.5e6 * 6.4e-32), "--Q", "206e3",
-                 "--a0", "2.5um", "--b0", "2500nm", "--H0", "16e-6", "--level", "sphere",
+    assert main(["heal", "--gamma", "31e-3", "--eta0", str(1.5e6 * 6.4e-32 / 3), "--Q", "206e3",
+                 "--a0", "2.5um", "--b0", "2500nm", "--H0", "16e-6m", "--level", "sphere",
                  "--temperature", "50,60", "--healed", "0.5,0.85", "--json"]) == 0
     out = _json.loads(capsys.readouterr().out)
     assert [e["temperature_C"] for e in out] == [50.0, 60.0]
@@ -158,6 +159,61 @@ def test_heal_cli_errors_are_one_line(argv, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("plgafit: error:")
+
+
+_LAW = ["heal", "--gamma", "31e-3", "--eta0", "3.2e-26", "--Q", "206e3"]
+
+
+@pytest.mark.parametrize(("options", "message"), [
+    # issue 8 §3: a bare 25 was read as 25 m and the run grew until the process was killed
+    (["--volume", "91.6um3", "--aspect", "0.357", "--H0", "25", "--temperature", "50"],
+     "--H0 25: the length has no unit"),
+    (["--volume", "91.6um3", "--aspect", "0.357", "--H0", "25m", "--temperature", "50"],
+     "outside the plausible range 1e-09-0.01 m"),
+    (["--volume", "91.6", "--aspect", "0.357", "--H0", "25um", "--temperature", "50"],
+     "--volume 91.6: the volume has no unit"),
+    (["--volume", "91.6um", "--aspect", "0.357", "--H0", "25um", "--temperature", "50"],
+     "a volume was expected"),
+    (["--volume", "91.6um3", "--aspect", "1e-300", "--H0", "25um", "--temperature", "50"],
+     "--aspect 1e-300"),
+    (["--volume", "91.6um3", "--aspect", "0.357", "--H0", "25um", "--temperature", "323"],
+     "323 °C is outside the plausible range -50-200 °C"),
+    (["--volume", "91.6um3", "--aspect", "0.357", "--H0", "25um",
+      "--temperature", "0:1e9:1e-3"], "1e+12 temperatures; at most 10000"),
+])
+def test_heal_cli_refuses_implausible_values_before_any_work(options, message, capsys):
+    from plgafit.cli import main
+
+    assert main([*_LAW, *options]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0], err
+
+
+@pytest.mark.parametrize("volume", ["91.6um3", "91.6um^3", "91.6µm³", "9.16e-17m3"])
+def test_heal_cli_takes_a_volume_in_any_spelling(volume, capsys):
+    from plgafit.cli import main
+
+    assert main([*_LAW, "--volume", volume, "--aspect", "1", "--H0", "25um",
+                 "--temperature", "50", "--level", "sphere", "--json"]) == 0
+    out = _json_out(capsys)
+    # Eq. 7 closes a fraction f at t = 2 μ a0 f/γ, with a0 = b0 from V0 = (2/3) π a0³
+    a0 = (3 * 91.6e-18 / (2 * math.pi)) ** (1 / 3)
+    mu = 3.2e-26 * math.exp(206e3 / (R * 323.15))
+    assert out[0]["healing"][0]["t_s"] == pytest.approx(2 * mu * a0 * 0.85 / 31e-3, rel=1e-12)
+
+
+def _json_out(capsys):
+    import json as _json
+
+    return _json.loads(capsys.readouterr().out)
+
+
+def test_extrapolate_flag_computes_outside_the_plausible_range(capsys):
+    from plgafit.cli import main
+
+    assert main([*_LAW, "--a0", "2um", "--b0", "2um", "--H0", "25um", "--temperature", "230",
+                 "--level", "sphere", "--extrapolate", "--json"]) == 0
+    assert _json_out(capsys)[0]["temperature_C"] == 230.0
 
 
 def test_linear_level_through_heal_uses_reduced_time():
@@ -203,11 +259,28 @@ def test_heal_from_the_material_card():
         warnings.simplefilter("ignore", PlgafitWarning)
         card, _ = characterize([EXAMPLE])
     law = FlowLaw.from_card(card)
-    g = card["viscoelastic"]["eta_m"]
+    v = card["viscoelastic"]
+
+    def at(name, T):
+        g = v[name]
+        return g["at_T_ref"]["value"] * math.exp(g["Q"]["value"] / R
+                                                 * (1 / T - 1 / g["T_ref"]["value"]))
+
+    def mu(T):
+        # PHYSICS.md §1, §5: μ = ∫ G dt = (E_s τ_1 + E_r τ_m)/3, τ_1 = (1/τ_s + 1/τ_m)^-1,
+        # evaluated here by hand from the card's groups
+        tau_s, tau_m = at("tau_s", T), at("tau_m", T)
+        return (v["E_s"]["value"] / (1 / tau_s + 1 / tau_m) + v["E_r"]["value"] * tau_m) / 3
+
     T = 50.0 + 273.15
-    eta = g["at_T_ref"]["value"] * math.exp(g["Q"]["value"] / R * (1 / T - 1 / g["T_ref"]["value"]))
-    # γ/η from the card's surface.gamma and eta_m group, evaluated here by hand.
-    assert law.rate(T) == pytest.approx(card["surface"]["gamma"]["value"] / eta, rel=1e-12)
+    assert law.rate(T) == pytest.approx(card["surface"]["gamma"]["value"] / mu(T), rel=1e-12)
+    # the card states μ at τ_m's T_ref, by the same formula
+    T_ref = v["mu"]["T_ref"]["value"]
+    assert v["mu"]["at_T_ref"]["value"] == pytest.approx(mu(T_ref), rel=1e-12)
+    # η_m is the uniaxial viscosity 3 μ_m: μ = (η_m/3)(1 + SLS share), the share 1.4 % at
+    # 50 °C for Table 1 (PHYSICS.md §5); this card's fitted moduli give 1.2-1.6 %
+    ratio = mu(T) / (at("eta_m", T) / 3)
+    assert 1.010 < ratio < 1.018
 
 
 def test_finite_viscous_sphere_law():

@@ -96,8 +96,9 @@ BULK_TEXT = {
         "uniaxial E(t) = E0 g_R(t) exactly."
     ),
     "elastic": (
-        "Assumption: only shear relaxes (k_i = 0, K constant = K0); the uniaxial relaxation "
-        "then departs from E(t) = E0 g_R(t) by at most (1-2nu)/(2(1+nu)) relative."
+        "Assumption: only shear relaxes (k_i = 0, K constant = K0), so the film keeps its "
+        "volume; the uniaxial relaxation then departs from E(t) = E0 g_R(t) by at most "
+        "(1-2nu)/(2(1+nu)) relative."
     ),
 }
 
@@ -138,6 +139,11 @@ def _header(series: PronySeries, fmt: str, extra: Iterable[str] = (),
         *("  " + s for s in _validity(series)),
         f"E0_Pa = {series.E0!r}",
         f"E_inf_Pa = {series.E_inf!r}",
+        *([f"shear_viscosity_Pa_s = {series.shear_viscosity!r}",
+           "  = integral of G(t) = E(t)/3 dt = sum(E_i tau_i)/3 (nu -> 0.5): the mu of "
+           "plgafit's healing levels"] if series.E_inf == 0.0 else
+          ["E_inf > 0: a solid, whose healing stops where E_inf balances the capillary "
+           "stress"]),
         f"n_terms = {series.n_terms}",
         f"note = {json.dumps(series.note)}",
     ]

@@ -40,11 +40,13 @@ Format facts and their sources
 
 Choices made here
 -----------------
-* ``bulk="same"`` (default): k_i = g_i, shear and bulk relax alike, so ν is constant and the
-  uniaxial relaxation modulus is E0 g_R(t) = E(t) exactly. ``bulk="elastic"``: k_i = 0, the bulk
-  modulus stays K0 = E0/(3(1 − 2ν)); physically preferable under confinement (a bulk modulus
-  relaxing to zero is unphysical), but the uniaxial E(t) is then only approximately E0 g_R(t)
-  (relative difference ≤ (1 − 2ν)/(2(1 + ν)), 0.7 % at ν = 0.49). The header states the choice.
+* ``bulk="elastic"`` (default): k_i = 0, only shear relaxes and the bulk modulus stays
+  K0 = E0/(3(1 − 2ν)). With k_i = g_i (``bulk="same"``) the bulk modulus of the paper's model
+  relaxes to zero with E_inf = 0, so an "incompressible" film slowly loses volume under the
+  capillary pressure; the elastic bulk keeps it, as the LS-DYNA file does. The uniaxial E(t) is
+  then only approximately E0 g_R(t) (relative difference ≤ (1 − 2ν)/(2(1 + ν)), 0.7 % at
+  ν = 0.49). ``bulk="same"`` keeps ν constant and E(t) = E0 g_R(t) exactly. The header states
+  the choice.
 * ν defaults to 0.49 (nearly incompressible flow, PHYSICS.md §3); the paper gives no ν.
 * No ``*TRS`` (shift function) is written: the series is exact at one temperature only.
 
@@ -96,7 +98,7 @@ def write(
     path: str | os.PathLike | None = None,
     *,
     poisson: float = 0.49,
-    bulk: str = "same",
+    bulk: str = "elastic",
     material: str | None = "PLGA",
     provenance: dict | None = None,
 ) -> str:
@@ -110,8 +112,8 @@ def write(
         Write the text there, atomically.
     poisson : float, optional
         Instantaneous Poisson ratio ν (default 0.49; −1 < ν < 0.5).
-    bulk : {"same", "elastic"}, optional
-        ``same``: k_i = g_i (default); ``elastic``: k_i = 0. Stated in the header.
+    bulk : {"elastic", "same"}, optional
+        ``elastic``: k_i = 0 (default); ``same``: k_i = g_i. Stated in the header.
     material : str or None, optional
         Name for a ``*MATERIAL`` line (default ``PLGA``); ``None`` writes only the
         ``*ELASTIC``/``*VISCOELASTIC`` options, to paste under an existing ``*MATERIAL``.

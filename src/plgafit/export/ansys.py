@@ -9,7 +9,7 @@ command snippet)::
     TB,PRONY,1,1,n,SHEAR
     TBDATA,1,a_1,tau_1,a_2,tau_2,a_3,tau_3
     TBDATA,7,a_4,tau_4,...
-    TB,PRONY,1,1,n,BULK          (bulk="same" only)
+    TB,PRONY,1,1,n,BULK          (bulk="same" only; the default has none)
     TBDATA,1,...
 
 Format facts and their sources
@@ -37,10 +37,11 @@ Format facts and their sources
 
 Choices made here
 -----------------
-* ``bulk="same"`` (default) writes the same (α_i, τ_i) for BULK: ν constant, and the uniaxial
-  relaxation modulus is E0 [α_∞ + Σ α_i e^{−t/τ_i}] = E(t) exactly. ``bulk="elastic"`` writes
-  no BULK table, so the bulk modulus stays elastic (see :mod:`plgafit.export.abaqus` for the
-  trade-off). The header states the choice.
+* ``bulk="elastic"`` (default) writes no BULK table, so the bulk modulus stays elastic and the
+  film keeps its volume (a BULK table equal to SHEAR relaxes K to zero with E_inf = 0; see
+  :mod:`plgafit.export.abaqus` for the trade-off). ``bulk="same"`` writes the same (α_i, τ_i)
+  for BULK: ν constant, and the uniaxial relaxation modulus is E0 [α_∞ + Σ α_i e^{−t/τ_i}] =
+  E(t) exactly. The header states the choice.
 * No ``TBTEMP`` and no ``TB,SHIFT``: one temperature, no shift function (the material is not
   thermorheologically simple). The temperature is stated in the header only.
 
@@ -89,7 +90,7 @@ def write(
     path: str | os.PathLike | None = None,
     *,
     poisson: float = 0.49,
-    bulk: str = "same",
+    bulk: str = "elastic",
     mat: int = 1,
     provenance: dict | None = None,
 ) -> str:
@@ -103,8 +104,8 @@ def write(
         Write the text there, atomically.
     poisson : float, optional
         Instantaneous Poisson ratio (default 0.49).
-    bulk : {"same", "elastic"}, optional
-        ``same``: a BULK table equal to the SHEAR table (default); ``elastic``: no BULK table.
+    bulk : {"elastic", "same"}, optional
+        ``elastic``: no BULK table (default); ``same``: a BULK table equal to the SHEAR table.
     mat : int, optional
         Material reference number (1 ≤ mat < 100000; default 1).
     provenance : dict, optional

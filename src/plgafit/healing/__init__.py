@@ -1,10 +1,11 @@
 """Pore healing: from a material card (or γ and η(T)) and a pore geometry to healing curves.
 
 A surface pore in a film above Tg flows shut under its own surface tension: incompressible
-Stokes flow of a Newtonian film with viscosity η_m(T), driven by the Young-Laplace traction
-γ(κ1 + κ2) on the free surface (PHYSICS.md §3, paper §1.2.2-1.2.3). Time enters only through
-the reduced time ξ = ∫ γ/η dt (:mod:`plgafit.healing.history`), so each level below computes a
-dimensionless solution once and any temperature history is a quadrature.
+Stokes flow of a Newtonian film with the shear viscosity μ(T), driven by the Young-Laplace
+traction γ(κ1 + κ2) on the free surface (PHYSICS.md §3, paper §1.2.2-1.2.3). From a card μ is
+(E_s τ_1 + E_r τ_m)/3 (PHYSICS.md §5), not the uniaxial η_m = E_m τ_m. Time enters only
+through the reduced time ξ = ∫ γ/μ dt (:mod:`plgafit.healing.history`), so each level below
+computes a dimensionless solution once and any temperature history is a quadrature.
 
 Levels (``level=``):
 
@@ -12,14 +13,21 @@ Levels (``level=``):
     The internal spherical void of Eq. 7, exact.
 ``linear``
     Small-slope theory by Hankel transform (:mod:`plgafit.healing.linear`): exact as
-    b0/a0 → 0, for any initial profile; free-slip or no-slip base.
+    b0/a0 → 0, for any initial profile; free-slip or no-slip base; an unbounded film, whose
+    far surface stays at H0.
 ``nonlinear``
     The full free-boundary problem by an axisymmetric boundary-integral method
     (:mod:`plgafit.healing.film`): any slope for a0/b0 >= 0.3, free-slip substrate, free-slip
-    wall at S0; the depth is measured from the surface at the wall.
+    wall at S0.
 ``table``
     Master curves precomputed with ``nonlinear`` and interpolated
     (:mod:`plgafit.healing.table`).
+
+Depth datum (PHYSICS.md §5). With the wall at S0 the far surface sinks by V0/(π S0²) as the
+pore fills. The depth is measured on the axis from the initial free surface z = H0 by default
+(``datum="initial"``), the datum closest to an unbounded film (benchmarks/healing_datum.py), or
+from the current surface at the wall (``datum="wall"``, nonlinear level only). Every result
+says which (:attr:`HealingResult.datum`).
 
 The integrator reads a material card, the same contract that outside simulators get.
 """
@@ -32,11 +40,19 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from plgafit.errors import UsageError
-from plgafit.healing.history import FlowLaw, TemperatureHistory
+from plgafit.healing.history import (
+    ArrheniusViscosity,
+    FlowLaw,
+    ShearViscosity,
+    TemperatureHistory,
+)
 
-__all__ = ["LEVELS", "FlowLaw", "HealingResult", "PoreGeometry", "TemperatureHistory", "heal"]
+__all__ = ["DATUMS", "LEVELS", "ArrheniusViscosity", "FlowLaw", "HealingResult", "PoreGeometry",
+           "ShearViscosity", "TemperatureHistory", "heal"]
 
 LEVELS = ("auto", "sphere", "linear", "nonlinear", "table")
+#: Depth datums of the bounded levels (module docstring).
+DATUMS = ("initial", "wall")
 
 
 @dataclass(frozen=True)
@@ -97,12 +113,16 @@ class HealingResult:
     curve_depth: np.ndarray = field(repr=False)
     notes: tuple[str, ...] = ()
     profiles: dict = field(default_factory=dict, repr=False)
+    datum: str = ""
+    material: dict = field(default_factory=dict)
 
     def summary(self) -> dict:
-        """``{"level", "reason", "healing": [...], "curve": {...}, "notes"}``."""
+        """``{"level", "reason", "datum", "material", "healing": [...], "curve", "notes"}``."""
         return {
             "level": self.level,
             "reason": self.reason,
+            "datum": self.datum,
+            "material": self.material,
             "healing": [{"fraction": f, "t_s": t, "tau": tau}
                         for f, t, tau in zip(self.fractions, self.t_s, self.tau, strict=True)],
             "curve": {"t_s": self.curve_t.tolist(), "depth_ratio": self.curve_depth.tolist()},
@@ -124,16 +144,46 @@ def _linear_error(geometry: PoreGeometry) -> float:
     return 0.2 * geometry.slope + 0.45 * geometry.b0 / geometry.H0
 
 
-def choose_level(geometry: PoreGeometry, level: str, rtol: float = 0.01) -> tuple[str, str]:
-    """The level to use and why: ``auto`` takes the cheapest one whose error is below rtol."""
+#: The smallest error of the healing times the nonlinear level's finest measured resolution
+#: reaches (2.6e-4 at n = 24, rtol = 3e-5; :func:`plgafit.healing.film.resolution_for`).
+NONLINEAR_FINEST = 2.6e-4
+
+
+def _check_nonlinear_rtol(rtol: float) -> None:
+    if rtol < NONLINEAR_FINEST:
+        raise UsageError(f"a tolerance of {rtol:g} is below the {NONLINEAR_FINEST:g} that the "
+                         "nonlinear level's finest measured resolution reaches")
+
+
+def choose_level(geometry: PoreGeometry, level: str, rtol: float = 0.01,
+                 datum: str = "initial") -> tuple[str, str]:
+    """The level to use and why: ``auto`` takes the cheapest one whose error is below rtol.
+
+    The table holds the default datum only: ``datum="wall"`` moves ``auto`` to the nonlinear
+    level, and the linear level (an unbounded film) has no wall.
+    """
     if level not in LEVELS:
         raise UsageError(f"unknown level {level!r}; expected one of {', '.join(LEVELS)}")
+    if datum not in DATUMS:
+        raise UsageError(f"unknown datum {datum!r}; expected one of {', '.join(DATUMS)}")
+    if datum == "wall":
+        if level in ("linear", "table", "sphere"):
+            raise UsageError(f"datum='wall' is the nonlinear level's; the {level} level has "
+                             "none (the linear level is an unbounded film, the table holds "
+                             "the initial datum)")
+        if level == "auto":
+            if geometry.base != "free-slip":
+                raise UsageError("datum='wall' needs the nonlinear level, which has a "
+                                 "free-slip base only")
+            return "nonlinear", "depth from the surface at the wall: the nonlinear level"
     if not (0 < rtol < 1):
         raise UsageError(f"the tolerance is a relative error in (0, 1), not {rtol!r}")
     if level != "auto":
         if level == "nonlinear" and geometry.base != "free-slip":
             raise UsageError("the nonlinear level has a free-slip substrate only; "
                              "level='linear' has the no-slip base")
+        if level == "nonlinear":
+            _check_nonlinear_rtol(rtol)
         return level, "requested"
     lin = _linear_error(geometry)
     if lin <= rtol or geometry.base != "free-slip":
@@ -149,21 +199,24 @@ def choose_level(geometry: PoreGeometry, level: str, rtol: float = 0.01) -> tupl
                          f"table covers a0/b0 = {1 / geometry.slope:.3g}, H0/b0 = "
                          f"{geometry.H0 / geometry.b0:.3g} with error {err:.2g}")
     why = "outside the table" if err is None else f"table error {err:.2g} > tolerance"
+    _check_nonlinear_rtol(rtol)
     return "nonlinear", (f"small-slope error {lin:.2g} > tolerance {rtol:g}, {why}: "
                          "the full free-boundary problem")
 
 
 def _nonlinear(geometry: PoreGeometry, fractions: tuple[float, ...], rtol: float,
-               profile_xi: tuple[float, ...], progress):
+               profile_xi: tuple[float, ...], progress, datum: str,
+               time_budget: float | None):
     """The nonlinear run of one geometry, cached: every temperature history reuses it."""
     from plgafit.healing import film
 
-    key = (geometry, fractions, rtol, profile_xi)
+    key = (geometry, fractions, rtol, profile_xi, datum)
     hit = _NONLINEAR_CACHE.get(key)
     if hit is None:
         hit = film.simulate(geometry.a0, geometry.b0, geometry.H0, S0=geometry.S0,
                             fractions=fractions, resolution=film.resolution_for(rtol),
-                            profiles=profile_xi, progress=progress)
+                            profiles=profile_xi, progress=progress, datum=datum,
+                            time_budget=time_budget)
         if len(_NONLINEAR_CACHE) >= 8:
             _NONLINEAR_CACHE.pop(next(iter(_NONLINEAR_CACHE)))
         _NONLINEAR_CACHE[key] = hit
@@ -175,7 +228,8 @@ _NONLINEAR_CACHE: dict = {}
 
 def heal(geometry: PoreGeometry, law: FlowLaw, history: TemperatureHistory, *,
          fractions=(0.85,), level: str = "auto", rtol: float = 0.01, profiles=(),
-         curve_points: int = 200, progress=None) -> HealingResult:
+         curve_points: int = 200, progress=None, datum: str = "initial",
+         time_budget: float | None = None) -> HealingResult:
     """Times to the requested healing fractions, and the healing curve, for one history.
 
     Parameters
@@ -183,7 +237,8 @@ def heal(geometry: PoreGeometry, law: FlowLaw, history: TemperatureHistory, *,
     geometry
         The pore and film.
     law
-        γ/η(T): from a card (:meth:`FlowLaw.from_card`) or explicit parameters.
+        γ/μ(T), μ the shear viscosity: from a card (:meth:`FlowLaw.from_card`, μ of Eq. 13)
+        or explicit parameters.
     history
         T(t) (:class:`TemperatureHistory`).
     fractions
@@ -200,6 +255,12 @@ def heal(geometry: PoreGeometry, law: FlowLaw, history: TemperatureHistory, *,
         Times (s) at which to return the surface profile (paper Fig. 4b); none by default.
     progress
         Called with the fraction done (0-1) during a long nonlinear run.
+    datum
+        Depth datum of the bounded levels: ``"initial"`` (default) or ``"wall"`` (module
+        docstring).
+    time_budget
+        Wall-clock seconds a nonlinear run may take before it stops with a clear error
+        (its memory is bounded by the node budget of :mod:`plgafit.healing.film`).
 
     Returns
     -------
@@ -209,7 +270,7 @@ def heal(geometry: PoreGeometry, law: FlowLaw, history: TemperatureHistory, *,
     fr = tuple(sorted(float(f) for f in np.atleast_1d(fractions)))
     if not fr or any(not 0 < f < 1 for f in fr):
         raise UsageError(f"healing fractions must lie in (0, 1), not {fractions!r}")
-    chosen, reason = choose_level(geometry, level, rtol)
+    chosen, reason = choose_level(geometry, level, rtol, datum)
     a0 = geometry.a0
     notes: list[str] = []
     prof_t = tuple(float(t) for t in np.atleast_1d(profiles))
@@ -227,6 +288,7 @@ def heal(geometry: PoreGeometry, law: FlowLaw, history: TemperatureHistory, *,
         xi_curve = np.linspace(0.0, float(np.max(xi)), curve_points)
         d_curve = sphere.radius_ratio(xi_curve, a0)
         notes.append("internal spherical void of radius a0 (Eq. 7); b0 and H0 are not used")
+        where = "void radius over a0 (no depth datum)"
     elif chosen in ("linear", "table"):
         H = geometry.H0 / a0
         if chosen == "linear":
@@ -239,8 +301,9 @@ def heal(geometry: PoreGeometry, law: FlowLaw, history: TemperatureHistory, *,
                 r = np.linspace(0.0, 3.0 * a0, 301)
                 w = linear.surface_profile(r / a0, x / a0, H, base=geometry.base)
                 shapes[t] = (r, geometry.H0 - geometry.b0 * np.asarray(w, dtype=float))
-            notes.append("small-slope theory: the depth ratio depends on t gamma/(eta a0) "
+            notes.append("small-slope theory: the depth ratio depends on t gamma/(mu a0) "
                          "alone, not on b0 (PHYSICS.md §3)")
+            where = "far free surface of an unbounded film (= the initial surface H0)"
         else:
             from plgafit.healing import table
 
@@ -248,16 +311,16 @@ def heal(geometry: PoreGeometry, law: FlowLaw, history: TemperatureHistory, *,
             xi_curve = np.linspace(0.0, float(np.max(xi)), curve_points)
             d_curve = table.depth_ratio(geometry, xi_curve)
             notes.append("master curves of the nonlinear level, interpolated")
+            where = table.datum_text()
     else:
-        run = _nonlinear(geometry, fr, rtol, prof_xi, progress)
+        run = _nonlinear(geometry, fr, rtol, prof_xi, progress, datum, time_budget)
         xi = run.events
         xi_curve, d_curve = run.xi, run.depth
         for t, x in zip(prof_t, prof_xi, strict=True):
             shapes[t] = run.profiles[min(run.profiles, key=lambda k: abs(k - x))]
-        notes.append(f"free-slip wall at S0 = {(geometry.S0 or 10 * a0) / a0:g} a0; depth "
-                     f"measured from the surface at the wall; volume drift "
-                     f"{run.volume_drift:.1e} V0; {run.steps} steps, up to {run.max_nodes} "
-                     "nodes")
+        where = _DATUM_TEXT[datum].format(S=(geometry.S0 or 10 * a0) / a0)
+        notes.append(f"volume drift {run.volume_drift:.1e} V0; {run.steps} steps, up to "
+                     f"{run.max_nodes} nodes")
     t = history.time_at(law, xi)
     t_curve = history.time_at(law, xi_curve)
     tau = xi / geometry.V0 ** (1.0 / 3.0)
@@ -265,4 +328,14 @@ def heal(geometry: PoreGeometry, law: FlowLaw, history: TemperatureHistory, *,
         level=chosen, reason=reason, fractions=fr, t_s=tuple(map(float, t)),
         xi=tuple(map(float, xi)), tau=tuple(map(float, tau)), curve_t=t_curve,
         curve_depth=np.asarray(d_curve, dtype=float), notes=tuple(notes), profiles=shapes,
+        datum=where, material=law.describe(),
     )
+
+
+#: How each datum of the bounded levels reads in an output.
+_DATUM_TEXT = {
+    "initial": "depth on the axis from the initial free surface z = H0 (free-slip wall at "
+               "S0 = {S:g} a0)",
+    "wall": "depth on the axis from the free surface at the wall (free-slip wall at "
+            "S0 = {S:g} a0)",
+}

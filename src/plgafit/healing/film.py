@@ -65,6 +65,7 @@ from __future__ import annotations
 
 import logging
 import math
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -444,7 +445,12 @@ def _lipschitz(s: np.ndarray, h: np.ndarray, eps: float) -> np.ndarray:
     return np.minimum(fwd, bwd)
 
 
-def _place(s: np.ndarray, h: np.ndarray, max_nodes: int = 5000) -> np.ndarray:
+#: Node budget of one surface: its dense BIM system, (2 MAX_NODES)² doubles, stays below
+#: about 300 MB.
+MAX_NODES = 3000
+
+
+def _place(s: np.ndarray, h: np.ndarray, max_nodes: int = MAX_NODES) -> np.ndarray:
     """Arc lengths of nodes equidistributing 1/h, the first at s[0] and the last at s[-1]."""
     dens = np.concatenate([[0.0], np.cumsum(0.5 * (1.0 / h[1:] + 1.0 / h[:-1]) * np.diff(s))])
     if not (np.isfinite(dens[-1]) and dens[-1] < max_nodes):
@@ -630,7 +636,8 @@ def _rkc_step(f, y, f0, h: float, rho: float):
 def simulate(a0: float, b0: float, H0: float, *, S0: float | None = None, fractions=(0.85,),
              resolution: Resolution | None = None, fillet: float = 0.03, profiles=(),
              xi_max: float | None = None, progress=None, partial: bool = False,
-             max_solves: int = 20000, datum: str = "initial") -> FilmRun:
+             max_solves: int = 20000, datum: str = "initial",
+             time_budget: float | None = None) -> FilmRun:
     """Heal a half-ellipsoidal surface pore in a free-slip film, by the axisymmetric BIM.
 
     Parameters
@@ -656,6 +663,9 @@ def simulate(a0: float, b0: float, H0: float, *, S0: float | None = None, fracti
         Called with the fraction of the work done (0-1) after each step.
     max_solves : int
         Work budget: give up (FitError) beyond this many Stokes solves.
+    time_budget : float, optional
+        Wall-clock budget, s: give up (FitError) when a step ends beyond it. Memory is bounded
+        by the node budget (:data:`MAX_NODES` per surface).
     partial : bool
         At a singularity the model cannot pass (a zipping tip, a pinching waist), return
         what was computed (unreached events NaN, the reason in ``stopped``) instead of
@@ -697,8 +707,15 @@ def simulate(a0: float, b0: float, H0: float, *, S0: float | None = None, fracti
     stats = {"steps": 0, "rejected": 0, "solves": 0, "max_nodes": r.size, "remeshes": 0,
              "stages": 0}
 
+    started = time.perf_counter()
+
     def f(y):
         stats["solves"] += 1
+        if time_budget is not None and time.perf_counter() - started > time_budget:
+            raise FitError(
+                f"the nonlinear run exceeded its time budget of {time_budget:g} s (depth "
+                f"{ds[-1]:.3g} b0 at xi = {xi * ell:.4g}); raise the budget, loosen the "
+                "tolerance, or use the table or linear level")
         if stats["solves"] > max_solves:
             raise FitError(
                 f"the nonlinear run needs more than {max_solves} Stokes solves (depth "
@@ -732,8 +749,9 @@ def simulate(a0: float, b0: float, H0: float, *, S0: float | None = None, fracti
     final = (H - vol0 / (math.pi * S * S)) / b if datum == "initial" else 0.0
     if 1.0 - fr[-1] <= final:
         raise UsageError(f"healing fraction {fr[-1]:g} is never reached with the wall at "
-                         f"S0 = {S0 / a0:g} a0 and the depth measured from the initial surface: "
-                         f"the depth tends to {final:.3g} b0 as the surface sinks by V0/(pi S0^2)")
+                         f"S0 = {S0 / a0:g} a0 and the depth measured from the initial "
+                         f"surface: the depth tends to {final:.3g} b0 as the surface sinks by "
+                         "V0/(pi S0^2); use datum='wall' or a wider S0")
     V0 = 2.0 / 3.0 * math.pi * a * a * b
     drift, xi = 0.0, 0.0
     xs, ds = [0.0], [depth(y[1])]

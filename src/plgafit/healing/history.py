@@ -1,12 +1,15 @@
-"""Material laws and temperature histories, reduced to one number: ξ(t) = ∫ γ/η dt.
+"""Material laws and temperature histories, reduced to one number: ξ(t) = ∫ γ/μ dt.
 
-Stokes flow is quasi-static and linear in γ/η, so the shape of a healing pore depends on time
-only through the reduced time ξ(t) = ∫₀ᵗ γ(t′)/η(T(t′)) dt′ (a length, m; PHYSICS.md §3). One
+Stokes flow is quasi-static and linear in γ/μ, so the shape of a healing pore depends on time
+only through the reduced time ξ(t) = ∫₀ᵗ γ(t′)/μ(T(t′)) dt′ (a length, m; PHYSICS.md §3). One
 dimensionless solution per geometry serves every temperature and every history: this module
 computes ξ(t) and its inverse t(ξ) for isothermal holds, steps, ramps and tabulated histories.
 
-η(T) is an Arrhenius law, always evaluated in log space (η = η_ref exp(Q/R (1/T − 1/T_ref))):
-``eta0 exp(Q/RT)`` is never formed from a 1e-32 prefactor and a 1e32 exponential.
+μ is the **shear** viscosity (PHYSICS.md §1, §5): from a card, μ(T) = (E_s τ_1 + E_r τ_m)/3 of
+Eq. 13 (:class:`ShearViscosity`), not the card's uniaxial η_m = E_m τ_m, which would make
+healing three times too slow against an FE code fed the exported Prony series. Every law is
+evaluated in log space: ``eta0 exp(Q/RT)`` is never formed from a 1e-32 prefactor and a 1e32
+exponential.
 """
 
 from __future__ import annotations
@@ -16,39 +19,129 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from plgafit.constants import R
+from plgafit.constants import ZERO_CELSIUS, R
 from plgafit.errors import ExtrapolationWarning, UsageError
+from plgafit.models.arrhenius import ln_tau
+from plgafit.models.viscoelastic import ln_shear_viscosity
 
-__all__ = ["FlowLaw", "TemperatureHistory"]
+__all__ = ["ArrheniusViscosity", "FlowLaw", "ShearViscosity", "TemperatureHistory"]
 
 #: Temperatures this far (K) outside the fitted range do not count as extrapolation.
 _T_MARGIN = 0.5
+#: Plausible temperatures of a law: its fitted range widened by this much (K); beyond it the
+#: CLI refuses unless asked (BAD_INPUTS.md V12: 323 read as °C is not a PLGA temperature).
+PLAUSIBLE_MARGIN = 20.0
+#: Plausible temperatures (K) of a law without a fitted range: PLGA from −50 °C to 200 °C.
+PLAUSIBLE_DEFAULT = (223.15, 473.15)
 # Gauss-Legendre nodes for the quadrature of ramps (see _partial).
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(16)
 
 
+def _check_T(T) -> np.ndarray:
+    T = np.asarray(T, dtype=float)
+    if np.any(T <= 0) or not np.all(np.isfinite(T)):
+        raise UsageError("temperatures must be finite and above 0 K")
+    return T
+
+
+@dataclass(frozen=True)
+class ArrheniusViscosity:
+    """A shear viscosity given directly: η(T) = η_ref exp((Q/R)(1/T − 1/T_ref)), Pa s.
+
+    For a viscosity known from elsewhere (``--eta0 --Q``): it must be the shear (Stokes)
+    viscosity of paper Eqs. 5 and 7, not the uniaxial η_m = E_m τ_m of Eq. 2, which is three
+    times larger (PHYSICS.md §5).
+    """
+
+    ln_ref: float
+    Q: float
+    T_ref: float
+    T_range: tuple[float, float] | None = None
+    name: str = "eta"
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.Q) and math.isfinite(self.ln_ref) and self.T_ref > 0):
+            raise UsageError("the viscosity law needs finite Q, ln eta_ref and T_ref > 0")
+
+    def ln(self, T) -> np.ndarray:
+        """ln η(T), η in Pa s."""
+        return ln_tau(_check_T(T), self.Q, self.ln_ref, self.T_ref)
+
+    def describe(self) -> str:
+        """What this viscosity is, for outputs."""
+        return (f"shear viscosity eta = eta0 exp(Q/RT) as given, Q = {self.Q / 1e3:.4g} kJ/mol")
+
+
+@dataclass(frozen=True)
+class ShearViscosity:
+    """μ(T) of the paper's material model (Eq. 13) from a material card, Pa s.
+
+    μ = ∫₀^∞ G(t) dt = (E_s τ_1 + E_r τ_m)/3 with τ_1 = (1/τ_s + 1/τ_m)^-1: the shear viscosity
+    of an incompressible film (ν = 1/2, G = E/3), the μ that an FE code computes from the
+    exported Prony series (:func:`plgafit.models.viscoelastic.ln_shear_viscosity`). Without
+    an SLS arm (``E_s`` = 0, a card with stress relaxation only) μ = E_r τ_m/3 = η_m/3, about
+    1.4-3 % low between 37 and 50 °C.
+
+    Parameters
+    ----------
+    E_s, E_r
+        Moduli, Pa.
+    tau_m, tau_s
+        (Q [J/mol], ln τ(T_ref) [ln s], T_ref [K]) of each Arrhenius law; ``tau_s`` None
+        without the arm.
+    T_range
+        Fitted range of τ_m, K (μ is τ_m's law but for the 1-3 % of the arm).
+    """
+
+    E_s: float
+    E_r: float
+    tau_m: tuple[float, float, float]
+    tau_s: tuple[float, float, float] | None = None
+    T_range: tuple[float, float] | None = None
+    name: str = "mu"
+
+    def ln(self, T) -> np.ndarray:
+        """ln μ(T), μ in Pa s."""
+        T = _check_T(T)
+        ln_s = 0.0 if self.tau_s is None else ln_tau(T, *self.tau_s)
+        return ln_shear_viscosity(self.E_s if self.tau_s is not None else 0.0, self.E_r,
+                                  ln_s, ln_tau(T, *self.tau_m))
+
+    def sls_share(self, T) -> np.ndarray:
+        """E_s τ_1/(E_s τ_1 + E_r τ_m): the part of μ carried by the SLS arm."""
+        if self.tau_s is None:
+            return np.zeros_like(np.asarray(T, dtype=float))
+        T = _check_T(T)
+        full = self.ln(T)
+        no_arm = ln_shear_viscosity(0.0, self.E_r, 0.0, ln_tau(T, *self.tau_m))
+        return -np.expm1(no_arm - full)
+
+    def describe(self) -> str:
+        """What this viscosity is, for outputs."""
+        arm = ("E_s tau_1 + E_r tau_m" if self.tau_s is not None
+               else "E_r tau_m (no SLS arm in the card: 1-3 % low)")
+        return (f"mu = ({arm})/3, the shear viscosity of Eq. 13 with G = E/3 (incompressible, "
+                "nu = 0.5), from the card's groups")
+
+
 @dataclass(frozen=True)
 class FlowLaw:
-    """γ/η(T): a surface tension and an Arrhenius viscosity, or a fixed rate γ/η.
+    """γ/μ(T): a surface tension and a shear viscosity law, or a fixed rate γ/μ.
 
     Parameters
     ----------
     gamma
         Surface tension, N/m (None for a fixed ``gamma_over_eta``).
-    ln_eta_ref, Q, T_ref
-        ln of η (Pa s) at ``T_ref`` (K), and the activation energy (J/mol).
+    viscosity
+        The shear viscosity law: :class:`ShearViscosity` (from a card) or
+        :class:`ArrheniusViscosity` (given directly).
     gamma_over_eta
-        A fixed γ/η, m/s, for a rate known directly (then Q is ignored).
-    T_range
-        Temperatures of the data the law was fitted to, K; evaluating outside warns.
+        A fixed γ/μ, m/s, for a rate known directly.
     """
 
     gamma: float | None = None
-    ln_eta_ref: float | None = None
-    Q: float = 0.0
-    T_ref: float = 1.0
+    viscosity: ArrheniusViscosity | ShearViscosity | None = None
     gamma_over_eta: float | None = None
-    T_range: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         if self.gamma_over_eta is not None:
@@ -56,54 +149,100 @@ class FlowLaw:
                 raise UsageError(f"gamma/eta must be a positive rate in m/s, not "
                                  f"{self.gamma_over_eta!r}")
             return
-        if self.gamma is None or self.ln_eta_ref is None:
-            raise UsageError("a flow law needs gamma and eta (or a fixed gamma/eta)")
+        if self.gamma is None or self.viscosity is None:
+            raise UsageError("a flow law needs gamma and a viscosity (or a fixed gamma/eta)")
         if not (math.isfinite(self.gamma) and self.gamma > 0):
             raise UsageError(f"gamma must be a positive surface tension in N/m, not "
                              f"{self.gamma!r}")
-        if not (math.isfinite(self.Q) and math.isfinite(self.ln_eta_ref)
-                and self.T_ref > 0):
-            raise UsageError("the viscosity law needs finite Q, ln eta_ref and T_ref > 0")
 
     @classmethod
     def from_prefactor(cls, gamma: float, eta0: float, Q: float) -> FlowLaw:
-        """η = η0 exp(Q/RT) (paper Eq. 1), centred internally at 300 K."""
+        """η = η0 exp(Q/RT) (paper Eq. 1), a shear viscosity, centred internally at 300 K."""
         if not (eta0 > 0 and math.isfinite(eta0)):
             raise UsageError(f"eta0 must be a positive viscosity in Pa s, not {eta0!r}")
         T_ref = 300.0
-        return cls(gamma=gamma, ln_eta_ref=math.log(eta0) + Q / (R * T_ref), Q=Q, T_ref=T_ref)
+        return cls(gamma=gamma, viscosity=ArrheniusViscosity(
+            ln_ref=math.log(eta0) + Q / (R * T_ref), Q=Q, T_ref=T_ref))
 
     @classmethod
     def from_rate_prefactor(cls, gamma_over_eta0: float, Q: float) -> FlowLaw:
-        """γ/η = (γ/η0) exp(−Q/RT): the paper's wet-film fit (γ/η0 = 7.9e21 m/s, §3.3)."""
+        """γ/η = (γ/η0) exp(−Q/RT), η the shear viscosity: the paper's wet-film fit
+        (γ/η0 = 7.9e21 m/s, §3.3, fitted through the normalised times of Fig. 4a)."""
         if not (gamma_over_eta0 > 0 and math.isfinite(gamma_over_eta0)):
             raise UsageError(f"gamma/eta0 must be positive, not {gamma_over_eta0!r}")
         T_ref = 300.0
         # γ = 1 N/m as a scale: only the ratio enters the flow.
-        return cls(gamma=1.0, ln_eta_ref=-math.log(gamma_over_eta0) + Q / (R * T_ref), Q=Q,
-                   T_ref=T_ref)
+        return cls(gamma=1.0, viscosity=ArrheniusViscosity(
+            ln_ref=-math.log(gamma_over_eta0) + Q / (R * T_ref), Q=Q, T_ref=T_ref))
 
     @classmethod
     def from_card(cls, card: dict) -> FlowLaw:
-        """γ from ``surface.gamma`` and η_m(T) from ``viscoelastic.eta_m`` of a material card."""
+        """γ from ``surface.gamma`` and μ(T) from the card's E_s, E_r, τ_s and τ_m groups.
+
+        μ is the shear viscosity (:class:`ShearViscosity`), not the card's uniaxial
+        ``eta_m`` = 3 μ_m (PHYSICS.md §5). Without E_s or τ_s the SLS arm is left out.
+        """
         try:
             gamma = card["surface"]["gamma"]["value"]
-            g = card["viscoelastic"]["eta_m"]
+            v = card["viscoelastic"]
+            E_r, g_m = v["E_r"]["value"], v["tau_m"]
         except KeyError as exc:
-            raise UsageError(f"the card lacks {exc.args[0]!r}: healing needs /surface/gamma and "
-                             "/viscoelastic/eta_m") from None
-        return cls(gamma=gamma, ln_eta_ref=math.log(g["at_T_ref"]["value"]), Q=g["Q"]["value"],
-                   T_ref=g["T_ref"]["value"], T_range=tuple(g.get("T_range") or ()) or None)
+            raise UsageError(f"the card lacks {exc.args[0]!r}: healing needs /surface/gamma, "
+                             "/viscoelastic/E_r and /viscoelastic/tau_m") from None
+
+        def law(g):
+            return (g["Q"]["value"], math.log(g["at_T_ref"]["value"]), g["T_ref"]["value"])
+
+        arm = "E_s" in v and "tau_s" in v
+        return cls(gamma=gamma, viscosity=ShearViscosity(
+            E_s=v["E_s"]["value"] if arm else 0.0, E_r=E_r, tau_m=law(g_m),
+            tau_s=law(v["tau_s"]) if arm else None,
+            T_range=tuple(g_m.get("T_range") or ()) or None))
+
+    @property
+    def T_range(self) -> tuple[float, float] | None:
+        """Temperatures (K) of the data the viscosity was fitted to, if known."""
+        return None if self.viscosity is None else self.viscosity.T_range
+
+    def plausible_range(self) -> tuple[float, float] | None:
+        """Temperatures (K) at which this law may be evaluated without ``--extrapolate``.
+
+        The fitted range widened by :data:`PLAUSIBLE_MARGIN`, or :data:`PLAUSIBLE_DEFAULT`
+        without one; None for a fixed rate (no temperature dependence).
+        """
+        if self.viscosity is None:
+            return None
+        if self.T_range is None:
+            return PLAUSIBLE_DEFAULT
+        lo, hi = self.T_range
+        return lo - PLAUSIBLE_MARGIN, hi + PLAUSIBLE_MARGIN
+
+    def plausible_range_text(self) -> str:
+        """Where :meth:`plausible_range` comes from, in words."""
+        if self.T_range is None:
+            return "PLGA between -50 and 200 °C: no fitted range given"
+        return f"the fitted range widened by {PLAUSIBLE_MARGIN:g} K"
+
+    def ln_viscosity(self, T) -> np.ndarray:
+        """ln of the shear viscosity (Pa s) at T (K); for a fixed rate, ln(1/rate) with γ = 1."""
+        if self.viscosity is None:
+            return np.full_like(_check_T(T), -math.log(self.gamma_over_eta))
+        return self.viscosity.ln(T)
 
     def rate(self, T) -> np.ndarray:
-        """γ/η at temperature(s) T (K), m/s, in log space."""
-        T = np.asarray(T, dtype=float)
+        """γ/μ at temperature(s) T (K), m/s, in log space."""
+        T = _check_T(T)
         if self.gamma_over_eta is not None:
             return np.full_like(T, self.gamma_over_eta)
-        if np.any(T <= 0) or not np.all(np.isfinite(T)):
-            raise UsageError("temperatures must be finite and above 0 K")
-        ln = math.log(self.gamma) - self.ln_eta_ref - self.Q / R * (1.0 / T - 1.0 / self.T_ref)
-        return np.exp(ln)
+        return np.exp(math.log(self.gamma) - self.viscosity.ln(T))
+
+    def describe(self) -> dict:
+        """The material of the run, for outputs (JSON-safe)."""
+        if self.viscosity is None:
+            return {"gamma_over_viscosity_m_per_s": self.gamma_over_eta,
+                    "viscosity": "shear viscosity (a fixed gamma/eta given)"}
+        return {"viscosity": self.viscosity.name, "definition": self.viscosity.describe(),
+                "gamma_N_per_m": self.gamma}
 
     def check_range(self, T) -> None:
         """Warn when T lies outside the temperatures the viscosity law was fitted to.
@@ -119,8 +258,9 @@ class FlowLaw:
         T = np.atleast_1d(np.asarray(T, dtype=float))
         lo, hi = self.T_range
         if T.min() < lo - _T_MARGIN or T.max() > hi + _T_MARGIN:
-            warnings.warn(f"eta_m evaluated at {T.min() - 273.15:.2f}-{T.max() - 273.15:.2f} "
-                          f"°C, outside its fitted range {lo - 273.15:.2f}-{hi - 273.15:.2f} °C",
+            warnings.warn(f"{self.viscosity.name} evaluated at {T.min() - ZERO_CELSIUS:.2f}-"
+                          f"{T.max() - ZERO_CELSIUS:.2f} °C, outside its fitted range "
+                          f"{lo - ZERO_CELSIUS:.2f}-{hi - ZERO_CELSIUS:.2f} °C",
                           ExtrapolationWarning, stacklevel=3)
 
 

@@ -1042,8 +1042,7 @@ def viscoelastic_depth_ratio(t, series: PronySeries, gamma: float, a0: float,
         As in :func:`depth_ratio`, lengths in units of a0.
     shear_factor : float, optional
         G(t) = shear_factor · E(t). 1/3 (default): incompressible, E measured in tension, so a
-        Maxwell arm (E, τ) has shear viscosity η = Eτ/3. Use 1 to read E(t) as the kernel of
-        the project's η = E τ convention (PHYSICS.md §1; see Notes).
+        Maxwell arm (E, τ) has shear viscosity μ = Eτ/3 (PHYSICS.md §5; see Notes).
     k_max : float, optional
         Largest k a0 of the mode quadrature (default 1024; see Notes on accuracy).
 
@@ -1092,11 +1091,12 @@ def viscoelastic_depth_ratio(t, series: PronySeries, gamma: float, a0: float,
     against K = 65536); raise ``k_max`` for early times. Nodes, roots and residues are cached
     per series; a 200-point curve then costs ~20 ms, a healing time ~50 ms from scratch.
 
-    *Units and convention.* PHYSICS.md §1 writes η_m = E_m τ_m and uses it as the η of
-    paper Eqs. 5 and 7, which is the *shear* viscosity; an incompressible Maxwell solid with
-    tensile modulus E_m has shear viscosity E_m τ_m/3. With the default shear_factor = 1/3 the
-    film heals three times faster than the viscous integrator fed η_m = E_m τ_m; shear_factor=1
-    reproduces that convention.
+    *Units and convention.* The viscous levels use the shear viscosity μ = ∫ G dt
+    (PHYSICS.md §5); with the default shear_factor = 1/3 (ν = 1/2) a series exported from a
+    card has exactly the μ = (E_s τ_1 + E_r τ_m)/3 that :meth:`FlowLaw.from_card
+    <plgafit.healing.history.FlowLaw.from_card>` gives, and this path differs from the viscous
+    linear level only by the elastic response: +0.96 to +0.99 % in t85 for the Fig. 9 pore on
+    the card of ``data/plga-dry`` at 40-65 °C (tests/healing/test_viscosity_convention.py).
     """
     eng = _ve(series, gamma, a0, float(H), base, profile, shear_factor, k_max)
     tt = _times(t, "t")

@@ -5,7 +5,7 @@ pore inside a free-slip wall at S0 = 10 a0 depends on the geometry only through 
 H0/b0, and on time only through τ = ξ/V0^(1/3) = t γ/(η V0^(1/3)) (paper Fig. 4a; ξ = ∫ γ/η dt).
 ``scripts/make_healing_table.py`` runs :func:`plgafit.healing.film.simulate` over a grid of
 a0/b0 and H0/b0 and stores, for each, τ at a fixed list of healing fractions f (the depth on
-the axis, from the surface at the wall, has fallen to (1 − f) b0) in
+the axis, from the initial free surface H0, has fallen to (1 − f) b0) in
 ``healing/data/master_curves.json``, together with the measured error of the interpolation
 against fresh nonlinear runs off the grid.
 
@@ -29,8 +29,8 @@ import numpy as np
 
 from plgafit.errors import UsageError
 
-__all__ = ["MasterCurves", "depth_ratio", "error_estimate", "healing_tau", "healing_xi",
-           "load"]
+__all__ = ["MasterCurves", "datum_text", "depth_ratio", "error_estimate", "healing_tau",
+           "healing_xi", "load"]
 
 _FILE = "master_curves.json"
 
@@ -117,6 +117,13 @@ def error_estimate(geometry, fraction: float = 0.85) -> float | None:
     if not bool(table.covers(aspect, thickness, fraction)):
         return None
     return table.error
+
+
+def datum_text() -> str:
+    """The depth datum of the tabulated curves, in words."""
+    meta = load().meta
+    return meta.get("datum_text", meta.get("datum", "?")) + (
+        f" (free-slip wall at S0 = {load().S0_over_a0:g} a0)")
 
 
 def healing_tau(geometry, fractions) -> np.ndarray:

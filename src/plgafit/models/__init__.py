@@ -24,6 +24,7 @@ from plgafit.models.arrhenius import ln_prefactor, ln_tau, tau
 from plgafit.models.solvent import solvent_loss, solvent_rate
 from plgafit.models.surface_tension import berthelot_gamma, berthelot_theta
 from plgafit.models.viscoelastic import (
+    ln_shear_viscosity,
     plga_loss,
     plga_prony,
     plga_relaxation_modulus,
@@ -40,6 +41,7 @@ __all__ = [
     "berthelot_gamma",
     "berthelot_theta",
     "ln_prefactor",
+    "ln_shear_viscosity",
     "ln_tau",
     "plga_loss",
     "plga_prony",

@@ -155,11 +155,11 @@ class PronySeries:
 
             E(t) = E_inf + E_s e^{−t/τ_1} + E_r e^{−t/τ_m},   E0 = E_s + E_r + E_inf.
 
-        The alternative, keeping E0 fixed by taking E_inf out of E_r, would change the flow
-        viscosity η_m = E_r τ_m that controls healing (PHYSICS.md §3) by the factor
-        1 − E_inf/E_r and the glassy plateau not at all; adding leaves both relaxation terms, and so
-        η_m and the whole transient, exactly as measured, and changes E0 only by E_inf/E_s
-        (about 1e-8 for E_inf ~ 10 Pa). The only effect is the intended one: a floor E_inf under
+        The alternative, keeping E0 fixed by taking E_inf out of E_r, would change the shear
+        viscosity μ = (E_s τ_1 + E_r τ_m)/3 that controls healing (PHYSICS.md §5) by about the
+        factor 1 − E_inf/E_r and the glassy plateau not at all; adding leaves both relaxation
+        terms, and so μ and the whole transient, exactly as measured, and changes E0 only by
+        E_inf/E_s (about 1e-8 for E_inf ~ 10 Pa). The only effect is the intended one: a floor E_inf under
         E(t) for t ≫ τ_m, which stops flow once E_inf × strain balances the capillary stress.
         Keep it small: the small-slope theory (:func:`plgafit.healing.linear.max_long_term_modulus`)
         finds that for dry PLGA at 50 °C (a0 = 2.5 µm, H0 = 16 µm) an E_inf above about 11 Pa
@@ -192,6 +192,17 @@ class PronySeries:
         """Relative moduli g_i = E_i / E0 (ABAQUS g_i^P, ANSYS α_i); Σ g_i = 1 − E_inf/E0."""
         E0 = self.E0
         return tuple(e / E0 for e in self.E)
+
+    @property
+    def shear_viscosity(self) -> float:
+        """μ = ∫₀^∞ G(t) dt = Σ E_i τ_i / 3 (G = E/3, ν = 1/2), Pa s; inf when E_inf > 0.
+
+        For the series of Eq. 13 this is (E_s τ_1 + E_r τ_m)/3, the viscosity every healing
+        level uses (PHYSICS.md §5).
+        """
+        if self.E_inf > 0.0:
+            return math.inf
+        return math.fsum(E * tau for E, tau in zip(self.E, self.tau, strict=True)) / 3.0
 
     @property
     def g_inf(self) -> float:

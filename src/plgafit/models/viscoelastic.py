@@ -17,6 +17,16 @@ is exactly the two-term Prony series
     E(t) = E_s exp(−t/τ_1) + E_r exp(−t/τ_2),   τ_1 = (1/τ_s + 1/τ_m)^-1,   τ_2 = τ_m,
 
 with zero long-term modulus (PHYSICS.md §1, paper Fig. 8b). :func:`plga_prony` returns it.
+
+Viscosities. The paper's η_m = E_m τ_m (Eq. 2) is the viscosity of a *uniaxial* dashpot, what a
+tension test measures (a Trouton viscosity). Pores heal by shear flow: the flow rule (Eq. 5,
+ε̇/σ̃ = 1/(3η)) and the sphere law (Eq. 7) take the shear (Stokes) viscosity. For an
+incompressible solid (ν = 1/2) G(t) = E(t)/3, so the shear viscosity of Eq. 13 is
+
+    μ = ∫₀^∞ G(t) dt = (E_s τ_1 + E_r τ_m) / 3 ≈ η_m / 3,
+
+which is what an FE code computes from the exported Prony series with ν → 1/2.
+:func:`ln_shear_viscosity` evaluates it in log space.
 """
 
 from __future__ import annotations
@@ -24,6 +34,7 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = [
+    "ln_shear_viscosity",
     "plga_loss",
     "plga_prony",
     "plga_relaxation_modulus",
@@ -214,6 +225,44 @@ def plga_prony(E_s, E_r, tau_s, tau_m):
     )
     tau_1 = tau_s * tau_m / (tau_s + tau_m)
     return np.stack([E_s, E_r], axis=-1), np.stack([tau_1, tau_m], axis=-1)
+
+
+def ln_shear_viscosity(E_s, E_r, ln_tau_s, ln_tau_m):
+    """ln of the shear viscosity μ = (E_s τ_1 + E_r τ_m)/3 of Eq. 13, in log space.
+
+    Parameters
+    ----------
+    E_s : float or array_like
+        SLS arm modulus, Pa; 0 leaves the arm out (μ = E_r τ_m/3 = η_m/3).
+    E_r : float or array_like
+        Partially relaxed modulus E_r = E_m, Pa.
+    ln_tau_s, ln_tau_m : float or array_like
+        ln of τ_s and τ_m (s), e.g. from :func:`plgafit.models.arrhenius.ln_tau`; ``ln_tau_s``
+        is not used where E_s = 0.
+
+    Returns
+    -------
+    float or ndarray
+        ln μ, μ in Pa s.
+
+    Notes
+    -----
+    μ = ∫₀^∞ G(t) dt with G = E/3 (incompressible, ν = 1/2): ∫ E_s e^{−t/τ_1} + E_r e^{−t/τ_m} dt
+    = E_s τ_1 + E_r τ_m (module docstring). Written as
+    ln μ = ln τ_m − ln 3 + ln(E_r + E_s σ(ln τ_s − ln τ_m)), σ(x) = 1/(1 + e^{−x}), since
+    τ_1/τ_m = τ_s/(τ_s + τ_m): no τ near e^{±70} is ever formed, so nothing overflows.
+    For dry PLGA (Table 1) the SLS arm adds 1.4-3 % to μ between 37 and 50 °C.
+
+    References
+    ----------
+    Paper Eqs. 2, 5, 7, 13; PHYSICS.md §1 and §5 (the viscosity convention).
+    """
+    from scipy.special import expit
+
+    E_s, E_r = np.asarray(E_s, dtype=float), np.asarray(E_r, dtype=float)
+    ln_m = np.asarray(ln_tau_m, dtype=float)
+    share = np.where(E_s > 0, expit(np.asarray(ln_tau_s, dtype=float) - ln_m), 0.0)
+    return ln_m - np.log(3.0) + np.log(E_r + E_s * share)
 
 
 def plga_relaxation_modulus(t, E_s, E_r, tau_s, tau_m):

@@ -13,9 +13,9 @@ import numpy as np
 
 from plgafit.constants import ZERO_CELSIUS, R
 
-__all__ = ["plot_arrhenius", "plot_contact_angle", "plot_fit", "plot_loss_peaks",
-           "plot_relaxation", "plot_solvent", "plot_temperature_sweep", "save_fit_figures",
-           "save_healing_figure"]
+__all__ = ["figure_png", "fit_figures", "healing_figure_png", "plot_arrhenius",
+           "plot_contact_angle", "plot_fit", "plot_loss_peaks", "plot_relaxation", "plot_solvent",
+           "plot_temperature_sweep", "save_fit_figures", "save_healing_figure"]
 
 
 def figure_png(fig) -> bytes:
@@ -183,11 +183,12 @@ def plot_fit(name: str, fit):
     return None
 
 
-def save_healing_figure(entries: list[dict], path: str | Path) -> Path:
-    """Depth ratio against time for each history of a ``plgafit heal`` run (and profiles).
+def healing_figure_png(entries: list[dict]) -> bytes:
+    """Depth ratio against time (log axis) for each history of a ``plgafit heal`` run, PNG.
 
     With surface profiles in the entries (``--profile-times``), a second panel draws them
-    (the paper's Fig. 4b).
+    (the paper's Fig. 4b). The time axis is logarithmic, so that curves at 37 and 65 °C, two
+    and a half decades apart, are both readable.
     """
     from matplotlib.figure import Figure
 
@@ -197,12 +198,19 @@ def save_healing_figure(entries: list[dict], path: str | Path) -> Path:
     ax = axes[0]
     for e in entries:
         c = e["curve"]
+        t = np.asarray(c["t_s"])
+        keep = t > 0
         label = "history" if e["temperature_C"] is None else f"{e['temperature_C']:.1f} °C"
-        ax.plot(np.asarray(c["t_s"]) / 60.0, c["depth_ratio"], "-", label=label)
-    ax.set_xlabel("t [min]")
-    ax.set_ylabel("depth / b0")
-    ax.set_title(f"Pore healing ({entries[0]['level']} level)")
-    ax.legend(fontsize="small")
+        ax.plot(t[keep], np.asarray(c["depth_ratio"])[keep], "-", label=label)
+    for h in entries[0]["healing"]:
+        ax.axhline(1.0 - h["fraction"], color="0.6", lw=0.8, ls=":")
+    ax.set_xscale("log")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("depth / b0 (on the axis)")
+    ax.set_title(f"Pore healing, {entries[0]['level']} level\n"
+                 f"depth from the {entries[0]['datum']}", fontsize="small")
+    ax.legend(fontsize="small", title="dotted: healing fractions asked",
+              title_fontsize="x-small")
     if profiles:
         for e, p in profiles:
             r, z = np.asarray(p["r_m"]) * 1e6, np.asarray(p["z_m"]) * 1e6
@@ -213,9 +221,14 @@ def save_healing_figure(entries: list[dict], path: str | Path) -> Path:
         axes[1].set_ylabel("z [µm]")
         axes[1].set_aspect("equal", adjustable="datalim")
         axes[1].legend(fontsize="x-small")
+    return figure_png(fig)
+
+
+def save_healing_figure(entries: list[dict], path: str | Path) -> Path:
+    """Write :func:`healing_figure_png` to ``path`` (atomically)."""
     from plgafit.atomic import write_bytes_atomic
 
-    return write_bytes_atomic(path, figure_png(fig))
+    return write_bytes_atomic(path, healing_figure_png(entries))
 
 
 def fit_figures(fits: dict) -> list[tuple[str, bytes]]:
