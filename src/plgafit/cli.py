@@ -109,7 +109,8 @@ def _cmd_card(args) -> int:
     for path in (out, report_path):
         check_output(path)  # before any work: never over an input (BAD_INPUTS.md O4)
     card, fits = characterize(args.paths, prony_temperature=_celsius_to_K(args.prony_temperature),
-                              E_inf=args.E_inf, kinds=_kinds(args))
+                              E_inf=args.E_inf, kinds=_kinds(args),
+                              hold_starts=_hold_starts(args))
     report = card_report(card, fits)
     outputs = [(out, card_text(card, out).encode()), (report_path, report.encode())]
     outputs += _figures(args, fits)
@@ -150,6 +151,7 @@ def _cmd_fit(args) -> int:
     options = {}
     if args.command == "fit-tga":
         options["tga_window"] = _window(args.window)
+        options["hold_starts"] = _hold_starts(args)
     frag, fits = fragment(args.paths, _FIT_KINDS[args.command], kinds=_kinds(args), **options)
     figures = _figures(args, fits)
     if figures:
@@ -484,21 +486,52 @@ def _inputs(args) -> list[str]:
     return out
 
 
+def _per_path(items, option: str, convert) -> dict | None:
+    """A repeatable ``[PATH=]VALUE`` option as {path or "*": value} (plgafit.pipeline.per_path).
+
+    ``convert`` turns the text of a value into the value, or raises ValueError.
+    """
+    if not items:
+        return None
+    out = {}
+    for item in items:
+        path, sep, text = item.rpartition("=")
+        try:
+            out[path if sep else "*"] = convert(text)
+        except ValueError as exc:
+            raise UsageError(f"{option} {item!r}: {exc}") from None
+    return out
+
+
 def _kinds(args) -> dict[str, str] | None:
     """``--kind`` as {path or "*": kind}: ``KIND`` for every file, ``PATH=KIND`` for one."""
     from plgafit.types import KINDS
 
-    if not getattr(args, "kind", None):
-        return None
-    out = {}
-    for item in args.kind:
-        path, sep, kind = item.rpartition("=")
-        if kind not in KINDS:
-            raise UsageError(f"--kind {item!r}: unknown kind {kind!r}; expected one of "
-                             f"{', '.join(KINDS)} (or PATH=KIND)")
-        out[path if sep else "*"] = kind
-    return out
+    def kind(text: str) -> str:
+        if text not in KINDS:
+            raise ValueError(f"unknown kind {text!r}; expected one of {', '.join(KINDS)} "
+                             "(or PATH=KIND)")
+        return text
 
+    return _per_path(getattr(args, "kind", None), "--kind", kind)
+
+
+def _hold_starts(args) -> dict[str, float] | None:
+    """``--hold-start`` as {path or "*": seconds from the start of the TGA run}."""
+    import math
+
+    def seconds(text: str) -> float:
+        value = float(text)
+        if not (math.isfinite(value) and value >= 0):
+            raise ValueError("a hold start is seconds >= 0 from the start of the run")
+        return value
+
+    return _per_path(getattr(args, "hold_start", None), "--hold-start", seconds)
+
+
+_HOLD_HELP = ("start of the TGA hold, s from the start of the run (SECONDS for every file, "
+              "PATH=SECONDS for one; repeatable); default: the first reading within 0.5 K of "
+              "the hold temperature, reported in the fit")
 
 #: The export formats (plgafit.export.FORMATS; not imported here, to keep --help light).
 _EXPORT_FORMATS = ("abaqus", "ansys", "lsdyna", "csv", "json")
@@ -536,6 +569,8 @@ def build_parser() -> argparse.ArgumentParser:
     sc.add_argument("--json", action="store_true", help="print the card instead of the report")
     sc.add_argument("--plot", metavar="DIR", help="write the fit figures into DIR")
     sc.add_argument("--kind", action="append", metavar="[PATH=]KIND", help=_KIND_HELP)
+    sc.add_argument("--hold-start", action="append", metavar="[PATH=]SECONDS",
+                    help=_HOLD_HELP)
     sc.set_defaults(func=_cmd_card)
     for verb, kinds in _FIT_KINDS.items():
         sf = sub.add_parser(verb, help=f"fit {' and '.join(k.replace('_', ' ') for k in kinds)}"
@@ -545,6 +580,8 @@ def build_parser() -> argparse.ArgumentParser:
         sf.add_argument("--plot", metavar="DIR", help="write the fit figures into DIR")
         sf.add_argument("--kind", action="append", metavar="[PATH=]KIND", help=_KIND_HELP)
         if verb == "fit-tga":
+            sf.add_argument("--hold-start", action="append", metavar="[PATH=]SECONDS",
+                            help=_HOLD_HELP)
             sf.add_argument("--window", default="3600", metavar="SECONDS|all",
                             help="fit the first SECONDS of each hold (default 3600, the "
                             "paper's first hour) or 'all'")

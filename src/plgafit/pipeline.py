@@ -19,8 +19,8 @@ from plgafit.io import iter_data_files, load
 logger = logging.getLogger(__name__)
 
 __all__ = ["build_sections", "card_arrhenius", "card_report", "characterize", "export_prony",
-           "fragment", "inspect_paths", "load_all", "long_term_modulus_effect", "prony_at",
-           "shear_viscosity_entry"]
+           "fragment", "inspect_paths", "load_all", "long_term_modulus_effect", "per_path",
+           "prony_at", "shear_viscosity_entry"]
 
 
 def inspect_paths(paths: Iterable[str | Path], *, kind: str | None = None,
@@ -64,7 +64,7 @@ def load_all(paths: Iterable[str | Path], *, kinds: dict[str, str] | None = None
     named = {p.resolve() for p in paths if not p.is_dir()}
     groups: dict[str, list] = {}
     for f in iter_data_files(paths):
-        kind = _kind_of(f, kinds)
+        kind = per_path(kinds, f)
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", PlgafitWarning)
@@ -80,18 +80,19 @@ def load_all(paths: Iterable[str | Path], *, kinds: dict[str, str] | None = None
     return groups
 
 
-def _kind_of(f: Path, kinds: dict[str, str] | None) -> str | None:
-    """The kind ``kinds`` gives file ``f`` (the most specific path wins), or None."""
-    if not kinds:
+def per_path(options: dict | None, f: str | Path):
+    """The value ``options`` gives file ``f``: ``{"*": value}`` for every file, ``{path:
+    value}`` for a file or every file under a folder; the most specific path wins."""
+    if not options:
         return None
-    real = f.resolve()
-    best, depth = kinds.get("*"), -1
-    for key, kind in kinds.items():
+    real = Path(f).resolve()
+    best, depth = options.get("*"), -1
+    for key, value in options.items():
         if key == "*":
             continue
         p = Path(key).resolve()
         if (p == real or p in real.parents) and len(p.parts) > depth:
-            best, depth = kind, len(p.parts)
+            best, depth = value, len(p.parts)
     return best
 
 
@@ -224,7 +225,8 @@ def _uvalue(value: float, stderr: float | None):
 
 
 def characterize(paths: Iterable[str | Path], *, prony_temperature: float | None = None,
-                 E_inf: float = 0.0, kinds: dict[str, str] | None = None) -> tuple[dict, dict]:
+                 E_inf: float = 0.0, kinds: dict[str, str] | None = None,
+                 hold_starts: dict | None = None) -> tuple[dict, dict]:
     """Run every fitter on the files found and build the material card.
 
     Parameters
@@ -237,6 +239,8 @@ def characterize(paths: Iterable[str | Path], *, prony_temperature: float | None
         Long-term modulus (Pa) for FE codes that need one (PHYSICS.md §1); default 0.
     kinds
         Kinds of files whose content does not tell it (:func:`load_all`).
+    hold_starts
+        TGA hold starts, s from the start of each run (:func:`build_sections`).
 
     Returns
     -------
@@ -250,7 +254,7 @@ def characterize(paths: Iterable[str | Path], *, prony_temperature: float | None
     if not groups:
         raise PlgafitError("no instrument files found")
     card = new_card(_inputs(groups))
-    sections, fits = build_sections(groups)
+    sections, fits = build_sections(groups, hold_starts=hold_starts)
     card.update(sections)
     if skipped:
         card.setdefault("fits", {}).setdefault("skipped", {}).update(skipped)
@@ -276,9 +280,13 @@ def fragment(paths: Iterable[str | Path], wanted: tuple[str, ...], *,
     return dict(sections, inputs=_inputs(groups)), fits
 
 
-def build_sections(groups: dict[str, list], *, tga_window: float | None = 3600.0
-                   ) -> tuple[dict, dict]:
-    """The card sections that the measurements support, and the fits behind them."""
+def build_sections(groups: dict[str, list], *, tga_window: float | None = 3600.0,
+                   hold_starts: dict | None = None) -> tuple[dict, dict]:
+    """The card sections that the measurements support, and the fits behind them.
+
+    ``hold_starts`` gives TGA hold starts (s from the start of the run) by path, as
+    :func:`per_path` reads it; by default each hold start is found from the readings.
+    """
     import math
 
     from plgafit.card import quantity
@@ -363,7 +371,9 @@ def build_sections(groups: dict[str, list], *, tga_window: float | None = 3600.0
             if key in ca.values:
                 card["surface"][key] = quantity(ca.values[key], "N/m", None)
     if "tga_isothermal" in groups:
-        tga = [fit_tga(m, window=tga_window) for m in groups["tga_isothermal"]]
+        tga = [fit_tga(m, window=tga_window,
+                       hold_start_s=per_path(hold_starts, m.meta.source.path))
+               for m in groups["tga_isothermal"]]
         fits["tga"] = tga
         good = [r for r in tga if r.success]
         if good:
@@ -568,6 +578,12 @@ def card_report(card: dict, fits: dict | None = None) -> str:
         for f in fit if isinstance(fit, list) else [fit]:
             source = f.details.get("source_path")
             lines += ["", f"== {name}" + (f": {source}" if source else "") + " ==", f.report()]
+            start = f.details.get("hold_start")
+            if start:
+                lines.append(f"[[Hold]] starts at {start['time_s']:.4g} s ({start['method']}; "
+                             f"the set point is crossed at {start['setpoint_reached_s']:.4g} s),"
+                             f" {start['temperature_K'] - 273.15:.2f} °C; C1 is the loss "
+                             "from there")
             if f.model == "stress_relaxation":
                 lines += ["[[Per temperature]]",
                           "    T [°C]   tau_m [s]  ±ln     E_m [MPa]  window [s]        "

@@ -57,16 +57,23 @@ def runs(tmp_path_factory):
 
 
 def exact_truth(data, measurement) -> dict[str, float]:
-    """C1_hold, A and offset of the hold as the fitter defines them (module docstring)."""
+    """C1_hold, A and offset of the hold as the fitter defines them (module docstring).
+
+    The hold starts at the first reading within 0.5 K of the hold temperature (index i):
+    C1_hold is the solvent left there, C1 e^{-I(t_i)}, relative to the mass there, with
+    I(t) = ∫ A(T(s)) ds of the generator's ramp and hold.
+    """
     p = data.steps[0].params
-    seg = measurement.segments[measurement.isothermal]
-    t_s = float(measurement.run.time[seg.start])
-    assert t_s >= p["ramp_time"], "the identified hold must start after the heating ramp"
-    I_s = p["ramp_rate_integral"] + p["solvent_rate"] * (t_s - p["ramp_time"])
-    ref = float(measurement.run.mass_fraction[seg.start])
-    true_frac = float(data.steps[0].true["mass_fraction"][seg.start])
+    i = fit_tga(measurement).details["hold_start"]["index"]
+    t_i = float(measurement.run.time[i])
+    if t_i >= p["ramp_time"]:
+        I_i = p["ramp_rate_integral"] + p["solvent_rate"] * (t_i - p["ramp_time"])
+    else:  # still on the ramp, within 0.5 K of the end: integrate its own rate there
+        I_i = p["ramp_rate_integral"] - p["solvent_rate"] * (p["ramp_time"] - t_i)
+    ref = float(measurement.run.mass_fraction[i])
+    true_frac = float(data.steps[0].true["mass_fraction"][i])
     return {
-        "C1": p["solvent_C1"] * math.exp(-I_s) / ref,
+        "C1": p["solvent_C1"] * math.exp(-I_i) / ref,
         "A": p["solvent_rate"],
         "offset": (ref - true_frac) / ref,
         "C1_paper_prime": p["solvent_C1"] * math.exp(-p["ramp_rate_integral"]),
@@ -91,11 +98,14 @@ def test_recovers_exact_truth(runs, T_c):
         assert abs(z) < 3.0, f"{T_c} °C {k}: z = {z:.2f}"
     # The stderr are those of a balance with 5e-5 noise: A to 0.15-0.4 % in the first hour.
     assert 1e-4 < res.stderr["A"] / res.values["A"] < 1e-2
-    # The hold's C1 is the paper's C1·exp(−I_ramp) further reduced by the escape between the
-    # end of the ramp and the start of the identified hold (≈ 30 s later), 1-3 %: the exact
-    # truth above, not C1·exp(−I_ramp), is what 3 stderr can be asked of.
-    assert res.values["C1"] < truth["C1_paper_prime"]
-    assert res.values["C1"] == pytest.approx(truth["C1_paper_prime"], rel=0.04)
+    # The hold starts within one 6 s reading of the set point (the end of the programmed
+    # ramp): C1 is the paper's C1·exp(−I_ramp) to A × 6 s ≤ 0.6 % (it was 1-3 % low when the
+    # hold started where the loader's 1-minute rate smoothing put it, about 30 s late).
+    p = data.steps[0].params
+    start = res.details["hold_start"]
+    assert -1.0 < start["time_s"] - p["ramp_time"] <= 6.0
+    assert start["loader_start_s"] - start["time_s"] > 20.0  # what the loader gives
+    assert res.values["C1"] == pytest.approx(truth["C1_paper_prime"], rel=6.0 * p["solvent_rate"])
     # The derived time constant is 1/A with the first-order stderr.
     assert res.values["time_constant"] == 1.0 / res.values["A"]
     assert res.stderr["time_constant"] == pytest.approx(
@@ -110,28 +120,38 @@ def test_arrhenius_ordering(runs):
     assert A[0] < A[1] < A[2]
 
 
+def _hold_time(m, res):
+    """Times of the hold from the fit's hold start (the equivalent time differs from them
+    only while the specimen settles, by less than a reading here)."""
+    i, seg = res.details["hold_start"]["index"], m.segments[m.isothermal]
+    return m.run.time[i:seg.stop] - m.run.time[i]
+
+
 def test_default_window_is_first_hour(runs):
     _, m, _ = runs[55.0]
-    hold = m.hold()
     res = fit_tga(m)
+    time = _hold_time(m, res)
     assert res.details["window_s"] == 3600.0
     assert res.details["t_range_s"][1] <= 3600.0
-    assert res.details["rows_used"] == int(np.sum(hold.time <= 3600.0))
+    # the window is in equivalent time, which may move the reading at 3600 s across it
+    assert abs(res.details["rows_used"] - int(np.sum(time <= 3600.0))) <= 1
     assert res.statistics["ndata"] == res.details["rows_used"]
-    assert res.details["rows_outside_window"] == hold.time.size - res.details["rows_used"]
+    assert res.details["rows_outside_window"] == time.size - res.details["rows_used"]
 
 
 def test_window_none_uses_everything(runs):
     data, m, _ = runs[55.0]
-    hold = m.hold()
     first_hour = fit_tga(m)
     res = fit_tga(m, window=None)
+    time = _hold_time(m, res)
     truth = exact_truth(data, m)
     assert res.success
     assert res.details["window_s"] is None
-    assert res.statistics["ndata"] == hold.time.size
+    assert res.statistics["ndata"] == time.size
     assert res.details["rows_outside_window"] == 0
-    assert res.details["t_range_s"][1] == pytest.approx(hold.time[-1])
+    # equivalent time: the specimen's last readings of the ramp are within 0.5 K, so it
+    # lags the clock by under a second over 8 h
+    assert res.details["t_range_s"][1] == pytest.approx(time[-1], abs=1.0)
     # 8 h instead of 1 h: a tighter C1 (the plateau is measured), still around the same truth
     # (3 stderr, as above).
     assert res.stderr["C1"] < first_hour.stderr["C1"]
@@ -180,12 +200,13 @@ def test_details_record_the_hold_and_source(runs):
         data.steps[0].params["temperature"], abs=0.01)
     assert d["source_path"] == str(path)
     assert d["source_sha256"] == hashlib.sha256(path.read_bytes()).hexdigest()
-    assert d["rows_hold"] == seg.stop - seg.start
+    i = d["hold_start"]["index"]
+    assert d["rows_hold"] == seg.stop - i
     assert d["rows_dropped"] == []
     first, last = d["rows_used_lines"]
-    assert first == int(m.run.lines[seg.start])
+    assert first == int(m.run.lines[i])
     assert last - first + 1 == d["rows_used"]  # consecutive file lines in tidy CSV
-    assert d["reference_mass_fraction"] == float(m.run.mass_fraction[seg.start])
+    assert d["reference_mass_fraction"] == float(m.run.mass_fraction[i])
     json.dumps(res.summary())  # JSON-safe throughout (O1)
     assert "solvent_escape" in res.report()
 
@@ -407,7 +428,7 @@ def test_tga_drops_non_finite_rows_and_lists_them(runs):
     assert res.success
     assert res.details["rows_dropped"] == [
         {"line": int(m.run.lines[k]), "reason": "time or mass not finite"}]
-    assert res.details["rows_hold"] == seg.stop - seg.start
+    assert res.details["rows_hold"] == seg.stop - res.details["hold_start"]["index"]
     assert res.details["rows_used"] == fit_tga(m).details["rows_used"] - 1
 
 
@@ -426,3 +447,78 @@ def test_automatic_start_is_robust(t_max):
     res = fit_solvent_escape(t, y, window=None)
     assert res.success
     assert res.details["start_method"] == "automatic"
+
+
+def test_hold_start_is_found_from_the_readings_and_can_be_given(runs):
+    data, m, _ = runs[65.0]
+    auto = fit_tga(m).details["hold_start"]
+    # the first reading within 0.5 K of the hold, which the generator's ideal ramp reaches
+    # at the end of the programmed ramp (48 s at 50 °C/min from 25 °C)
+    i = auto["index"]
+    assert abs(m.run.temperature[i] - auto["hold_temperature_K"]) <= 0.5
+    assert abs(m.run.temperature[i - 1] - auto["hold_temperature_K"]) > 0.5
+    assert auto["setpoint_reached_s"] <= auto["time_s"]
+    given = fit_tga(m, hold_start_s=auto["loader_start_s"])
+    assert given.details["hold_start"]["method"].startswith("given")
+    assert given.details["hold_start"]["index"] == m.segments[m.isothermal].start
+    # starting δ late gives C1 e^{-Aδ} exactly (memoryless): the loader's start, about 30 s
+    # late, is 2.7 % low at 65 °C; within the two fits' stderr of that
+    A = data.steps[0].params["solvent_rate"]
+    delta = auto["loader_start_s"] - auto["time_s"]
+    ref = fit_tga(m)
+    expected = ref.values["C1"] * math.exp(-A * delta)
+    assert given.values["C1"] == pytest.approx(expected, abs=4 * ref.stderr["C1"])
+    with pytest.raises(FitError, match="outside the run"):
+        fit_tga(m, hold_start_s=1e9)
+
+
+def _hold_truth(data, protocol, truth, index):
+    """C1 at reading ``index`` by independent quadrature of A(T(t)) on the true temperature."""
+    from scipy.integrate import quad
+
+    step = data.steps[0]
+    p = step.params
+    T_hold = step.params["temperature"] - p["temperature_offset"]
+    t_i = float(step.true["time"][index])
+    rate = lambda s: float(truth.solvent_rate(protocol.tga_temperature(s, T_hold)  # noqa: E731
+                                              + p["temperature_offset"]))
+    kink = [p["ramp_time"]] if p["ramp_time"] < t_i else None
+    integral = quad(rate, 0.0, t_i, points=kink, limit=400)[0]
+    return (truth.solvent_C1 * math.exp(-integral) / float(step.true["mass_fraction"][index]),
+            p["solvent_rate"])
+
+
+@pytest.mark.slow
+def test_tga_stderr_coverage_on_realistic_heating_ramps(tmp_path):
+    """C1 and A lie within 2 stderr of the truth in 90-99 % of 160 holds unlike the example.
+
+    The holds vary the specimen's thermal lag (0-30 s: a real pan settles onto the set point
+    over tens of seconds), the heating rate (10-50 °C/min), the hold temperature (45-70 °C),
+    the sampling (2-10 s), C1 (0.5-4 %), A (2e-4 to 1.5e-3 1/s at 55 °C) and the balance noise
+    (0.3-5 µg). The truth is the solvent left at the reading where the fit starts the hold, by
+    quadrature of the generator's A(T(t)). With 160 holds the binomial SD of a 95.4 % rate is
+    1.7 %: a calibrated stderr leaves 90-99 % with probability < 1e-3; before the hold start
+    was found from the readings C1 was 1-3 % low against stderrs of 0.05-0.2 %.
+    """
+    from plgafit.synth import MaterialTruth, NoiseModel, Protocol
+
+    rng = np.random.default_rng(2026)
+    hits = {"C1": [], "A": []}
+    for k in range(160):
+        protocol = Protocol(tga_lag=float(rng.choice([0.0, 5.0, 15.0, 30.0])),
+                            tga_dt=float(rng.choice([2.0, 6.0, 10.0])),
+                            tga_rate=float(rng.uniform(10.0, 50.0)) / 60.0, tga_hold=4 * 3600.0)
+        truth = MaterialTruth(solvent_C1=float(rng.uniform(0.005, 0.04)),
+                              solvent_A_ref=float(np.exp(rng.uniform(np.log(2e-4),
+                                                                     np.log(1.5e-3)))))
+        noise = NoiseModel(mass_abs=float(rng.choice([0.3e-9, 1e-9, 5e-9])))
+        data = synth.generate("tga_isothermal", truth=truth, protocol=protocol, noise=noise,
+                              seed=5000 + k,
+                              hold_temperature=float(rng.uniform(45.0, 70.0)) + ZERO_CELSIUS)
+        m = load(synth.write(data, tmp_path / f"h{k}.csv", "tidy_csv").path)
+        res = fit_tga(m)
+        C1, A = _hold_truth(data, protocol, truth, res.details["hold_start"]["index"])
+        hits["C1"].append(abs(res.values["C1"] - C1) <= 2 * res.stderr["C1"])
+        hits["A"].append(abs(res.values["A"] - A) <= 2 * res.stderr["A"])
+    rates = {k: float(np.mean(v)) for k, v in hits.items()}
+    assert all(0.90 <= r <= 0.99 for r in rates.values()), rates

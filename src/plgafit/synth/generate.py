@@ -311,6 +311,18 @@ def _ramp_rate_integral(t, truth, protocol, dT):
     return 0.5 * t * (A @ _GL_WEIGHTS)
 
 
+def _lagged_rate_integral(t, truth, protocol, T_hold, dT):
+    """∫_0^t A(T(s)) ds for a specimen that lags the programme (Protocol.tga_lag > 0).
+
+    16-point Gauss-Legendre on every sampling interval (T is smooth within one), summed.
+    """
+    edges = np.concatenate([[0.0], t])
+    half = 0.5 * np.diff(edges)
+    nodes = (edges[:-1] + half)[:, None] + half[:, None] * _GL_NODES[None, :]
+    A = truth.solvent_rate(protocol.tga_temperature(nodes, T_hold) + dT)
+    return np.cumsum(half * (A @ _GL_WEIGHTS))
+
+
 def _tga_isothermal(truth, protocol, noise, rng, T_hold):
     m0 = protocol.tga_mass * (1.0 + rng.normal(0.0, noise.sample_mass_rel))
     dT = rng.normal(0.0, noise.temperature_offset_sd)
@@ -318,12 +330,15 @@ def _tga_isothermal(truth, protocol, noise, rng, T_hold):
     t_end = t_ramp + protocol.tga_hold
     n = math.floor((t_end - protocol.tga_first_sample) / protocol.tga_dt) + 1
     t = protocol.tga_first_sample + protocol.tga_dt * np.arange(n)
-    T = np.minimum(protocol.tga_T_start + protocol.tga_rate * t, T_hold) + dT
+    T = protocol.tga_temperature(t, T_hold) + dT
     A_hold = float(truth.solvent_rate(T_hold + dT))
     I_ramp = float(_ramp_rate_integral(np.array([t_ramp]), truth, protocol, dT)[0])
-    on_ramp = t < t_ramp
-    integral = np.where(on_ramp, 0.0, I_ramp + A_hold * (t - t_ramp))
-    integral[on_ramp] = _ramp_rate_integral(t[on_ramp], truth, protocol, dT)
+    if protocol.tga_lag > 0.0:
+        integral = _lagged_rate_integral(t, truth, protocol, T_hold, dT)
+    else:
+        on_ramp = t < t_ramp
+        integral = np.where(on_ramp, 0.0, I_ramp + A_hold * (t - t_ramp))
+        integral[on_ramp] = _ramp_rate_integral(t[on_ramp], truth, protocol, dT)
     loss = -truth.solvent_C1 * np.expm1(-integral)
     mass_true = m0 * (1.0 - loss)
     mass = mass_true + rng.normal(0.0, noise.mass_abs, n)

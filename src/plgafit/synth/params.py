@@ -164,6 +164,11 @@ class Protocol:
     tga_first_sample : float
         Time of the first stored point after the start of the run, s (0.04 s, as in the real
         Q500 export, whose first time is 6.66667E-4 min).
+    tga_lag : float
+        Thermal lag of the specimen behind the programmed temperature, s (default 0: the
+        specimen follows the programme exactly). A real furnace heating at 50 °C/min brings
+        the pan to the set point over tens of seconds: with a lag τ the specimen obeys
+        dT/dt = (T_programme − T)/τ and approaches the hold exponentially.
     run_date : datetime
         Date and time written into the file headers.
     """
@@ -201,6 +206,7 @@ class Protocol:
     tga_hold: float = 8 * 3600.0
     tga_dt: float = 6.0
     tga_first_sample: float = 0.04
+    tga_lag: float = 0.0
     run_date: datetime = datetime(2023, 6, 26, 13, 34, 19)
 
     def relaxation_duration(self, T: float, truth: MaterialTruth) -> float:
@@ -227,6 +233,24 @@ class Protocol:
             tail = np.clip(np.round(targets / dt).astype(np.int64), 1, n)
             k = np.unique(np.concatenate([dense, tail, [n]]))
         return k * dt
+
+    def tga_temperature(self, t, T_hold: float) -> np.ndarray:
+        """Specimen temperature of the TGA run at times ``t`` (s), K, before any offset.
+
+        The programme heats at ``tga_rate`` from ``tga_T_start`` to ``T_hold`` and holds; with
+        ``tga_lag`` = τ > 0 the specimen follows it through a first-order lag, in closed form:
+        T0 + r(t − τ(1 − e^{−t/τ})) on the ramp, T_hold − rτ(1 − e^{−t_r/τ}) e^{−(t − t_r)/τ}
+        after it (t_r the end of the programmed ramp).
+        """
+        t = np.asarray(t, dtype=float)
+        r, T0 = self.tga_rate, self.tga_T_start
+        t_r = (T_hold - T0) / r
+        tau = self.tga_lag
+        if tau <= 0.0:
+            return np.minimum(T0 + r * t, T_hold)
+        ramp = T0 + r * (t + tau * np.expm1(-t / tau))
+        after = T_hold + r * tau * np.expm1(-t_r / tau) * np.exp(-np.maximum(t - t_r, 0.0) / tau)
+        return np.where(t <= t_r, ramp, after)
 
     def sweep_frequencies(self) -> np.ndarray:
         """Sweep frequencies, Hz, ascending, as TRIOS steps a logarithmic sweep.
