@@ -213,3 +213,92 @@ def test_complex_modulus_fit_needs_points():
 
     with pytest.raises(FitError, match="need at least 5"):
         fit_complex_modulus(_sweep(45 + ZERO_CELSIUS), f_min=10.0, f_max=30.0)
+
+
+@pytest.mark.slow
+def test_relaxation_tau_m_coverage_on_strains_and_materials_unlike_the_example(tmp_path):
+    """Per-temperature τ_m lies within 2 stderr of the truth in 90-99 % of 300 tests.
+
+    50 datasets of 6 temperatures vary the strain (0.5-5 %), E_r (0.7-4 MPa), τ_m0 and τ_s0
+    (×0.3-3 and ×0.1-100 of Table 1: τ_s stays below τ_m/100, the regime of a log-linear
+    window), the transducer noise (10-100 Pa plus 0.1-0.5 %) and the specimen scatter. The
+    truth is the generator's τ_m at each specimen's true temperature. With 300 tests the
+    binomial SD of a 95.4 % rate is 1.2 %, so a calibrated stderr leaves 90-99 % with
+    probability < 1e-5. Measured: 95.0 % (z mean +0.01, SD 1.01); before the fixes of issue 8
+    (window start judged without the line's own uncertainty, weights from the noisy readings,
+    no σ²/2 log correction, the SLS tail kept at the window start) 92.7 % here (z mean +0.13)
+    and 35 % at the paper's full 0.01 s sampling (z mean +4.7; now 93 %).
+
+    Q_m, across the 50 datasets, within 2 stderr scaled to its 4 dof as the card does
+    (t(4)/z): 50 trials give a binomial SD of 3 %, so 86 % is 3 SD below 95.4 %.
+    """
+    import math
+
+    from plgafit import synth
+    from plgafit.fitting.relaxation import fit_relaxation
+    from plgafit.io import load
+    from plgafit.synth import MaterialTruth, NoiseModel, Protocol
+
+    from plgafit.card import coverage_factor
+
+    rng = np.random.default_rng(808)
+    hits, hits_Q = [], []
+    for k in range(50):
+        truth = MaterialTruth(E_r=float(rng.uniform(0.7e6, 4e6)),
+                              tau_m0=6.4e-32 * float(np.exp(rng.uniform(-1.2, 1.1))),
+                              tau_s0=6.6e-44 * float(np.exp(rng.uniform(-2.3, 4.6))))
+        noise = NoiseModel(stress_abs=float(rng.uniform(10.0, 100.0)),
+                           stress_rel=float(rng.uniform(1e-3, 5e-3)))
+        protocol = Protocol(relaxation_strain=float(rng.uniform(0.005, 0.05)),
+                            log_thin_after=10.0)
+        data = synth.generate("stress_relaxation", truth=truth, protocol=protocol, noise=noise,
+                              seed=9000 + k)
+        m = load(synth.write(data, tmp_path / f"r{k}.txt", "trios_text").path)
+        res = fit_relaxation(m)
+        for step, fit in zip(data.steps, res.details["steps"], strict=True):
+            hits.append(abs(math.log(fit["tau_m"] / step.params["tau_m"]))
+                        <= 2 * fit["ln_tau_m_stderr"])
+        k_t = coverage_factor(res.statistics["nfree"])
+        hits_Q.append(abs(res.values["Q"] - truth.Q_m) <= 2 * k_t * res.stderr["Q"])
+    rate = float(np.mean(hits))
+    assert 0.90 <= rate <= 0.99, rate
+    assert np.mean(hits_Q) >= 0.86, np.mean(hits_Q)
+
+
+def test_relaxation_window_starts_after_the_sls_not_where_a_late_line_stalls(tmp_path):
+    """At 1 % strain (seed 0) the 45 °C window once started at 892 s: a line fitted to the
+    late half, extrapolated back without its own uncertainty, condemned every early reading;
+    τ_m came out 2.3 % high at 4 stderr. The SLS is gone after ~13 τ_s = 0.1 s there."""
+    import math
+
+    from plgafit import synth
+    from plgafit.fitting.relaxation import fit_relaxation
+    from plgafit.io import load
+    from plgafit.synth import Protocol
+
+    data = synth.generate("stress_relaxation", seed=0,
+                          protocol=Protocol(relaxation_strain=0.01, log_thin_after=10.0))
+    m = load(synth.write(data, tmp_path / "r.txt", "trios_text").path)
+    steps = fit_relaxation(m).details["steps"]
+    step, fit = data.steps[1], steps[1]
+    assert fit["window_s"][0] < 1.0
+    z = math.log(fit["tau_m"] / step.params["tau_m"]) / fit["ln_tau_m_stderr"]
+    assert abs(z) < 3.0  # a calibrated stderr: |z| > 3 with probability 0.3 %
+
+
+def test_a_window_the_sls_never_leaves_is_flagged(tmp_path):
+    """τ_s × 1e5 of Table 1 (longer than τ_m from 45 °C up): there is no log-linear window, and
+    each such temperature must say so instead of reporting a τ_m 30-60 % low as clean. (At
+    40 °C τ_s = 2.2 τ_m and the curve is one exponential of τ_1 = 0.7 τ_m and E ≈ E_s: no
+    shape test can tell it from a Maxwell mode.)"""
+    from plgafit import synth
+    from plgafit.fitting.relaxation import fit_relaxation
+    from plgafit.io import load
+    from plgafit.synth import MaterialTruth, Protocol
+
+    data = synth.generate("stress_relaxation", seed=0, truth=MaterialTruth(tau_s0=6.6e-39),
+                          protocol=Protocol(log_thin_after=10.0))
+    m = load(synth.write(data, tmp_path / "r.txt", "trios_text").path)
+    steps = fit_relaxation(m).details["steps"]
+    bad = {"curved window", "poor fit", "short window"}
+    assert all(bad & set(s["flags"]) for s in steps[1:]), [s["flags"] for s in steps]

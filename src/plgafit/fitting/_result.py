@@ -36,6 +36,11 @@ FLAGS = {
     "not trustworthy: non-finite residual": "the model gives NaN or inf at the result",
     "extrapolated": "a value was evaluated outside the range of the data it was fitted to",
     "window edge": "a fitted window touches the edge of the data",
+    "window not converged": "the search for a fitted window still moved at its last iteration",
+    "curved window": "the log-linear window is not straight (|curvature z| > 3): another "
+                     "mechanism overlaps it, and the slope is biased",
+    "poor fit": "the reduced chi-square exceeds 3: the model does not describe the data",
+    "short window": "the fitted window spans less than one e-fold of the decay",
     "no peak in range": "the peak lies at or beyond the edge of the measured window",
     "suspect unit": "the input looks like it is in another unit (e.g. °C given as K)",
 }

@@ -11,14 +11,19 @@ in it, by weighted linear least squares.
 Weighting
     The noise of E is modelled as σ_E² = a² + (b E)² (an absolute transducer floor a and a
     relative part b), both estimated from the scatter of E about a running median, so that
-    σ(ln E) = √(a²/E² + b²); the weights are 1/σ(ln E), and because a and b are estimates the
-    covariance is scaled by the reduced chi-square.
+    σ(ln E) = √(a²/E² + b²), evaluated on the model (never on each noisy reading, which would
+    weight the readings that came out high); the weights are 1/σ(ln E), ln E is corrected
+    for the σ²/2 by which the log of a noisy reading is low, and because a and b are
+    estimates the covariance is scaled by the reduced chi-square.
 
 Window
     * End: the last point before the smoothed E falls below 10 a (a signal-to-noise of 10).
     * Start: a line is fitted to the second half of [0, end]; the start is the first point from
-      which five points in a row lie within 3σ of it (before it lies the SLS drop, far above the
-      line). The fit is repeated on the new window until the start no longer moves.
+      which five points in a row lie within 3σ of it, σ including the line's own prediction
+      uncertainty there (before it lies the SLS drop, far above the line). The fit is repeated
+      on the new window until the start no longer moves. Then the first tenth of the window
+      is dropped while it lies above the line as a whole (mean z > 3): the tail of the SLS,
+      each reading within 3σ but all on one side.
 
 E_m: the window's line extrapolated to t = 0, E_m = exp(intercept). For Eq. 13 this is exactly
 E_r = E_m, whatever the window start; the modulus at the window start (the issue's wording, and
@@ -88,15 +93,34 @@ def noise_model(E: np.ndarray, block: int = 25) -> tuple[float, float]:
         return float(np.finfo(float).tiny), 0.0
     e2 = np.mean(Eb[steady], axis=1) ** 2
     v = var[steady]
-    A = np.column_stack([np.ones_like(e2), e2]) / v[:, None]
-    scale = A.max(axis=0)
-    coef, _ = nnls(A / scale, np.ones_like(v))
-    coef = coef / scale
+    # Relative least squares against the *model* m = a² + b²E², iterated: dividing by the
+    # noisy block variances themselves (25 points each, relative SD ~0.5) favours the blocks
+    # that came out low, and under-estimated a and b by 27 % (so the window ran to a
+    # signal-to-noise of 7 instead of 10 and τ_m was weighted wrongly, +0.02 % at 1 % strain,
+    # 10 stderr at 0.01 s sampling).
+    X = np.column_stack([np.ones_like(e2), e2])
+    m = v.copy()
+    for _ in range(8):
+        A = X / m[:, None]
+        scale = A.max(axis=0)
+        coef, _ = nnls(A / scale, v / m)
+        coef = coef / scale
+        new = X @ coef
+        if not np.all(new > 0):
+            break
+        if np.allclose(new, m, rtol=1e-6):
+            break
+        m = new
     a, b = math.sqrt(max(coef[0], 0.0)), math.sqrt(max(coef[1], 0.0))
     if a == 0.0:
         # no block at the noise floor: bound the floor by the quietest block
         a = math.sqrt(float(v.min())) * 1e-3
     return a, b
+
+
+def _sigma_ln(E, a: float, b: float) -> np.ndarray:
+    """σ(ln E) = √(a²/E² + b²) of the noise model, at the modulus E (Pa)."""
+    return np.sqrt((a / E) ** 2 + b**2)
 
 
 def _weighted_line(t, y, s):
@@ -128,7 +152,9 @@ def relaxation_window(t: np.ndarray, E: np.ndarray) -> dict:
         raise FitError("stress relaxation: the signal is in the noise from the start "
                        f"(noise floor {a:.3g} Pa)")
     y = np.log(Ev)
-    s = np.sqrt((a / Ev) ** 2 + b**2)
+    # σ(ln E) from the smoothed signal, never from each noisy reading: a reading that came out
+    # high would get a smaller a/E, a larger weight, and pull the tail up (τ_m +0.02 %)
+    s = _sigma_ln(np.maximum(smooth, 1e-300), a, b)
     half_t = 0.5 * tv[stop - 1]
     start = int(np.searchsorted(tv, half_t))
     start = min(start, stop - _MIN_POINTS)
@@ -136,8 +162,13 @@ def relaxation_window(t: np.ndarray, E: np.ndarray) -> dict:
     converged = False
     while iterations < 8:
         iterations += 1
-        fit, _, _ = _weighted_line(tv[start:stop], y[start:stop], s[start:stop])
-        z = (y[:stop] - (fit.coef[0] + fit.coef[1] * tv[:stop])) / s[:stop]
+        fit, cov, _ = _weighted_line(tv[start:stop], y[start:stop], s[start:stop])
+        # a point is judged against the line's prediction there, whose own uncertainty grows
+        # as the line is extrapolated back from a window that starts late: without it a late
+        # start condemns the good early points and never moves (τ_m 2 % off at 1 % strain)
+        tt = tv[:stop]
+        pred_var = cov[0, 0] + 2.0 * tt * cov[0, 1] + tt * tt * cov[1, 1]
+        z = (y[:stop] - (fit.coef[0] + fit.coef[1] * tt)) / np.sqrt(s[:stop] ** 2 + pred_var)
         # The first point from which _RUN points in a row lie within 3σ of the line.
         ok = np.convolve((np.abs(z) <= 3.0).astype(float), np.ones(_RUN), mode="valid") == _RUN
         new = int(np.argmax(ok)) if ok.any() else start
@@ -146,7 +177,21 @@ def relaxation_window(t: np.ndarray, E: np.ndarray) -> dict:
             converged = True
             break
         start = new
-    return {"mask": valid, "start": start, "stop": stop, "a": a, "b": b,
+    head_moves = 0
+    while converged and stop - start > 2 * _MIN_POINTS:
+        # The SLS tail: the start rule admits readings up to 3σ above the line one by one,
+        # and together they bias the slope (τ_m 2-5 % low, 3-5 stderr, when E_s/E_r ≈ 1000 and
+        # τ_s is a tenth of the window start). The first tenth of the window must not sit
+        # above the line as a whole: while it does (mean z > 3), it is dropped.
+        fit, _, _ = _weighted_line(tv[start:stop], y[start:stop], s[start:stop])
+        m = max(_RUN, (stop - start) // 10)
+        r = (y[start:start + m] - (fit.coef[0] + fit.coef[1] * tv[start:start + m]))
+        if float(np.mean(r / s[start:start + m])) * math.sqrt(m) <= 3.0:
+            break
+        start += m
+        head_moves += 1
+    return {"mask": valid, "start": start, "stop": stop, "a": a, "b": b, "smooth": smooth,
+            "head_moves": head_moves,
             "iterations": iterations, "converged": converged,
             "dropped_nonpositive": int((~valid).sum())}
 
@@ -164,8 +209,16 @@ def fit_relaxation_step(step: RelaxationStep) -> dict:
     lines = step.lines[w["mask"]]
     a, b, i0, i1 = w["a"], w["b"], w["start"], w["stop"]
     t, y = tv[i0:i1], np.log(Ev[i0:i1])
-    s = np.sqrt((a / Ev[i0:i1]) ** 2 + b**2)
-    fit, cov, redchi = _weighted_line(t, y, s)
+    # weights from the model, not the readings: first the smoothed signal, then the line
+    # The log of a noisy reading is biased low by σ²/2 (E[ln(E + ε)] = ln E − σ_ln²/2 + ...,
+    # 0.005 at the window's end, a signal-to-noise of 10): added back, or the tail bends the
+    # line down (τ_m −0.01 %, 1-2 stderr at 1 % strain)
+    s = _sigma_ln(np.maximum(w["smooth"][i0:i1], 1e-300), a, b)
+    fit, cov, redchi = _weighted_line(t, y + 0.5 * s**2, s)
+    for _ in range(2):
+        s = _sigma_ln(np.exp(fit.coef[0] + fit.coef[1] * t), a, b)
+        fit, cov, redchi = _weighted_line(t, y + 0.5 * s**2, s)
+    y = y + 0.5 * s**2
     c0, slope = fit.coef
     if not slope < 0:
         raise FitError(f"stress relaxation at {step.name}: E(t) does not decay in the window "
@@ -187,7 +240,15 @@ def fit_relaxation_step(step: RelaxationStep) -> dict:
     if i1 == tv.size:
         flags.append("window edge")
     if not w["converged"]:
-        flags.append("window edge")  # the start still moved after 8 refits
+        flags.append("window not converged")  # the start still moved after 8 refits
+    if abs(curvature_z) > 3.0:
+        flags.append("curved window")
+    # the noise model is estimated from the same data: a reduced chi-square far above 1
+    # means the line does not describe the window (an SLS that has not relaxed, say)
+    if redchi > 3.0:
+        flags.append("poor fit")
+    if t[-1] - t0 < tau:
+        flags.append("short window")
     return {
         "name": step.name,
         "T": step.nominal_temperature,
@@ -207,6 +268,7 @@ def fit_relaxation_step(step: RelaxationStep) -> dict:
         "r_squared": r2,
         "curvature_z": curvature_z,
         "iterations": w["iterations"],
+        "head_dropped": w["head_moves"],
         "points_dropped": w["dropped_nonpositive"],
         "points_dropped_reason": "E <= 0, t <= 0 or not finite (no logarithm)",
         "flags": sorted(set(flags)),
