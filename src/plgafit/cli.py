@@ -462,15 +462,16 @@ def _heal_table(geometry, fractions, out) -> str:
     from plgafit.units import readable_duration
 
     first = out[0]
+    material = first["material"]
     lines = [f"pore a0 = {geometry.a0 * 1e6:.4g} um, b0 = {geometry.b0 * 1e6:.4g} um, H0 = "
              f"{geometry.H0 * 1e6:.4g} um, {geometry.base} base",
              f"level {first['level']} ({first['reason']})",
              f"depth datum: {first['datum']}",
-             f"viscosity: {first['material'].get('definition', first['material'].get('viscosity'))}",
+             f"viscosity: {material.get('definition', material.get('viscosity'))}",
              "  T [°C]  " + "  ".join(f"{'t(' + format(f, 'g') + ')':>22}" for f in fractions)]
     for e in out:
         T = "history" if e["temperature_C"] is None else f"{e['temperature_C']:7.2f}"
-        times = "  ".join(f"{h['t_s']:11.4g} s {'(' + readable_duration(h['t_s']) + ')':>8}"
+        times = "  ".join(f"{h['t_s']:10.4g} s ({readable_duration(h['t_s']):>9})"
                           for h in e["healing"])
         lines.append(f"  {T}  {times}")
     return "\n".join(lines) + "\n"

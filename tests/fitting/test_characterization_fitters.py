@@ -235,11 +235,10 @@ def test_relaxation_tau_m_coverage_on_strains_and_materials_unlike_the_example(t
     import math
 
     from plgafit import synth
+    from plgafit.card import coverage_factor
     from plgafit.fitting.relaxation import fit_relaxation
     from plgafit.io import load
     from plgafit.synth import MaterialTruth, NoiseModel, Protocol
-
-    from plgafit.card import coverage_factor
 
     rng = np.random.default_rng(808)
     hits, hits_Q = [], []
