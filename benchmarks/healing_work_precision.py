@@ -6,14 +6,15 @@ the paper's free-slip wall at S0 = 10 a0, it times every level and resolution an
 the error of the 15/50/85 % healing times against the most refined ``nonlinear`` run:
 
 - ``nonlinear`` at a ladder of (n, rtol), the node density and the time-step tolerance;
-- ``linear``, the small-slope theory with the same wall and depth datum (one full curve);
+- ``linear``, the small-slope theory with the same wall and depth datum (the initial free
+  surface; one full curve);
 - ``table``, the shipped master curves (where they cover the pore), timed per lookup on a
   vectorised batch of 10^5.
 
 It also measures the convergence orders in space (n at a tight rtol) and in time (rtol at
 fixed n) on the Fig. 5a pore, and the paper's cases: τ85 of the Fig. 5a and Fig. 9 pores with
-their converged errors, t85 against temperature for the wet film (γ/η0 = 7.9e21 m/s,
-Q = 193 kJ/mol) and the dry film from the card of data/plga-dry.
+their converged errors, t85 against temperature for the wet film (γ/μ0 = 7.9e21 m/s, μ the
+shear viscosity, Q = 193 kJ/mol) and the dry film from the card of data/plga-dry (μ of Eq. 13).
 
 Writes benchmarks/results/healing_work_precision.{txt,json,png}. About 15 min on 2 cores.
 Usage: python benchmarks/healing_work_precision.py [--reuse | --retable]
@@ -60,14 +61,14 @@ def _run(aspect: float, thickness: float, n: int, rtol: float) -> dict:
 def _linear(aspect: float, thickness: float) -> dict:
     H = thickness * 1.0 / aspect                     # H0/a0
     v13 = (2.0 / 3.0 * math.pi * aspect**2) ** (1.0 / 3.0)
-    times = bounded.healing_times_bounded(list(FRACTIONS), H, 10.0, datum="wall")
+    times = bounded.healing_times_bounded(list(FRACTIONS), H, 10.0, datum="initial")
     tau_curve = np.linspace(1e-3, times[-1], 200)
     reps = 20
-    bounded.depth_ratio_bounded(tau_curve, H, 10.0, datum="wall")
+    bounded.depth_ratio_bounded(tau_curve, H, 10.0, datum="initial")
     linear.depth_ratio(tau_curve, H)                  # build the cached engines first
     t0 = time.perf_counter()
     for _ in range(reps):
-        bounded.depth_ratio_bounded(tau_curve, H, 10.0, datum="wall")
+        bounded.depth_ratio_bounded(tau_curve, H, 10.0, datum="initial")
     wall = (time.perf_counter() - t0) / reps
     t0 = time.perf_counter()
     for _ in range(reps):
@@ -199,8 +200,8 @@ def report(data: dict) -> str:
     p = data["paper"]
     lines.append("")
     lines.append("Paper cases (nonlinear, rtol 1e-3):")
-    lines.append(f"  Fig. 5a pore {p['fig5a_geometry_m']} m, wet film gamma/eta0 = 7.9e21 m/s, "
-                 "Q = 193 kJ/mol; Fig. 9 pore "
+    lines.append(f"  Fig. 5a pore {p['fig5a_geometry_m']} m, wet film gamma/mu0 = 7.9e21 m/s "
+                 "(shear), Q = 193 kJ/mol; Fig. 9 pore "
                  f"{[round(x, 9) for x in p['fig9_geometry_m']]} m, dry film from the card")
     lines.append(f"  {'T [C]':>6s} {'wet t85 [s]':>12s} {'dry t85 [s]':>12s}")
     for T, w, d in zip(p["temperatures_C"], p["wet_t85_s"], p["dry_t85_s"], strict=True):

@@ -332,3 +332,24 @@ def test_mu_is_stated_beside_eta_m_with_its_own_uncertainty(shipped):
 
     eta_doc = schema()["properties"]["viscoelastic"]["properties"]["eta_m"]["description"]
     assert "Trouton" in eta_doc and "3 mu_m" in eta_doc
+
+
+def test_report_labels_its_uncertainties_tg_in_celsius_and_lists_what_it_left_out(shipped):
+    from plgafit.pipeline import build_sections, card_report, load_all
+
+    card, fits = shipped
+    report = card_report(card, fits)
+    # the card's ± (scaled to its dof) and the fit blocks' standard errors are told apart
+    assert "± is the card's stderr" in report and "(unscaled standard errors)" in report
+    # Tg in °C, as in the figure (issue 8: the report printed K)
+    tg = card["thermal"]["Tg"]["tan_delta_peak"]["value"] - 273.15
+    line = next(s for s in report.splitlines() if "Tg, tan delta peak" in s)
+    assert f"{tg:.4g} ± " in line and line.endswith("°C")
+    # frequency sweeps without a loss peak in the window are named, not silently dropped
+    left = card["fits"]["skipped"]["tau_s temperatures"]
+    assert [s.split(" °C")[0] for s in left] == ["50", "55", "60", "65"]
+    assert "left out:" in report and "65 °C: E'' maximum" in report
+    # a fragment has no schema version: its header says what it is (it printed "schema ?")
+    groups = {"contact_angle": load_all([EXAMPLE])["contact_angle"]}
+    head = card_report(*build_sections(groups)).splitlines()[0]
+    assert "?" not in head and head.startswith("plgafit card fragment")

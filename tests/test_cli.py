@@ -53,12 +53,30 @@ def test_console_entry_points_run_without_traceback(tmp_path):
 
 
 def test_import_and_help_stay_light():
+    # issue 8 §3: --help imported plgafit.io and numpy (0.34 s CPU, 19x a bare interpreter);
+    # the parser needs only argparse and plgafit.vocabulary (benchmarks/cli_startup.py times it)
     code = ("import sys, plgafit, plgafit.cli; plgafit.cli.build_parser(); "
-            "bad = [m for m in ('matplotlib', 'lmfit', 'scipy.optimize', 'pandas') "
+            "bad = [m for m in ('numpy', 'plgafit.io', 'plgafit.types', 'json', 'logging', "
+            "'matplotlib', 'lmfit', 'scipy', 'pandas', 'plgafit.cli.commands') "
             "if m in sys.modules]; print(','.join(bad))")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           check=True)
     assert proc.stdout.strip() == ""
+
+
+def test_the_shared_vocabulary_is_every_registry():
+    from plgafit import vocabulary
+    from plgafit.export import FORMATS as EXPORTS
+    from plgafit.healing import DATUMS, LEVELS
+    from plgafit.healing.linear import BASES
+    from plgafit.io import FORMATS
+    from plgafit.types import KINDS
+
+    assert tuple(KINDS) == vocabulary.KIND_NAMES
+    assert FORMATS == vocabulary.FILE_FORMATS
+    assert tuple(EXPORTS) == vocabulary.EXPORT_FORMATS
+    assert LEVELS == vocabulary.HEALING_LEVELS and DATUMS == vocabulary.DATUMS
+    assert BASES == vocabulary.BASES
 
 
 def test_synth_reproduces_the_shipped_example_dataset(tmp_path, capsys):

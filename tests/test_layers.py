@@ -5,7 +5,7 @@
     pipeline | plotting
     fitting | export | healing | synth
     io | models | card
-    errors, units, constants, types, atomic
+    errors, units, constants, types, atomic, vocabulary
 
 Read from the source with ast, so a violation fails here before it becomes a cycle.
 """
@@ -17,7 +17,7 @@ import pytest
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "plgafit"
 LAYERS = [
-    {"errors", "units", "constants", "types", "atomic"},
+    {"errors", "units", "constants", "types", "atomic", "vocabulary"},
     {"io", "models", "card"},
     {"fitting", "export", "healing", "synth"},
     {"pipeline", "plotting"},

@@ -1,5 +1,6 @@
 """The notebooks run top to bottom on the repository's own data (they cannot rot)."""
 
+import ast
 import json
 import warnings
 from pathlib import Path
@@ -9,7 +10,12 @@ import pytest
 NOTEBOOKS = sorted((Path(__file__).resolve().parents[1] / "notebooks").glob("*.ipynb"))
 
 
-@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.name for p in NOTEBOOKS])
+# the healing notebook runs nonlinear solutions for a minute: the slow tier
+CASES = [pytest.param(p, marks=pytest.mark.slow) if p.name.startswith("03_") else p
+         for p in NOTEBOOKS]
+
+
+@pytest.mark.parametrize("path", CASES, ids=[p.name for p in NOTEBOOKS])
 def test_notebook_runs(path, monkeypatch):
     import matplotlib
 
@@ -17,6 +23,7 @@ def test_notebook_runs(path, monkeypatch):
     monkeypatch.chdir(path.parent)
     nb = json.loads(path.read_text(encoding="utf-8"))
     namespace: dict = {"__name__": "__notebook__"}
+    shown = []   # what Jupyter would display: each cell's last expression
     with warnings.catch_warnings():
         # Loader warnings are part of what the notebooks show, not failures.
         from plgafit.errors import PlgafitWarning
@@ -25,11 +32,20 @@ def test_notebook_runs(path, monkeypatch):
         for i, cell in enumerate(nb["cells"]):
             if cell["cell_type"] != "code":
                 continue
-            source = "".join(cell["source"])
-            exec(compile(source, f"{path.name}[cell {i}]", "exec"), namespace)
+            tree = ast.parse("".join(cell["source"]))
+            last = tree.body.pop() if tree.body and isinstance(tree.body[-1], ast.Expr) else None
+            exec(compile(tree, f"{path.name}[cell {i}]", "exec"), namespace)
+            if last is not None:
+                shown.append(eval(compile(ast.Expression(last.value), f"{path.name}[cell {i}]",
+                                          "eval"), namespace))
     import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
+    figures = [x for x in shown if isinstance(x, Figure)] + list(map(plt.figure,
+                                                                    plt.get_fignums()))
     plt.close("all")
+    if path.name in ("02_material_card.ipynb", "03_pore_healing.ipynb"):
+        assert figures, f"{path.name} shows no figure"  # issue 8: the card notebook had none
     if "pa" in namespace:
         # The notebook's claim: the Pa and MPa exports agree to one float32 ulp (TRIOS stores
         # samples as 32-bit floats), far below any unit mistake.

@@ -2,6 +2,8 @@
 
 import warnings
 
+import pytest
+
 from plgafit.errors import PlgafitWarning
 from plgafit.pipeline import characterize
 from tests.conftest import EXAMPLE
@@ -31,3 +33,78 @@ def test_plot_of_an_unknown_fit_is_none():
     from plgafit.plotting import plot_fit
 
     assert plot_fit("x", object()) is None
+
+
+@pytest.fixture(scope="module")
+def example():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", PlgafitWarning)
+        return characterize([EXAMPLE])
+
+
+def test_figure_titles_are_words_not_ids_or_paths(example):
+    # issue 8 §3: titles were raw fit ids ("tga_arrhenius") and file paths
+    from plgafit.plotting import plot_fit
+
+    _, fits = example
+    for name, fit in fits.items():
+        for f in fit if isinstance(fit, list) else [fit]:
+            fig = plot_fit(name, f)
+            if fig is None:
+                continue
+            title = fig.axes[0].get_title()
+            # no folder path, no fit id such as "tga_arrhenius"; a file's own name may appear
+            assert str(EXAMPLE) not in title and "plga-dry/" not in title, title
+            assert not any(k in title for k in fits if "_" in k), title
+
+
+def test_the_legend_leaves_the_loss_peaks_visible(example):
+    from plgafit.plotting import plot_loss_peaks
+
+    _, fits = example
+    fig = plot_loss_peaks(fits["dma_frequency_sweep"].details["loss_peaks"])
+    fig.canvas.draw()
+    ax = fig.axes[0]
+    legend = ax.get_legend().get_window_extent()
+    # outside the data axes: the 25 °C peak sat under it
+    assert legend.x0 >= ax.get_window_extent().x1
+    assert "50, 55, 60, 65 °C" in ax.get_title()  # the temperatures without a peak, named
+
+
+def test_the_contact_angle_figure_explains_its_marks_and_shows_the_drops(example):
+    from plgafit.plotting import plot_contact_angle
+
+    _, fits = example
+    fit = fits["contact_angle"]
+    ax = plot_contact_angle(fit).axes[0]
+    labels = " | ".join(ax.get_legend_handles_labels()[1])
+    assert "drops" in labels and "SD" in labels and "2 stderr" in labels
+    n_drops = sum(s["n"] for s in fit.details["per_sample"].values())
+    drawn = sum(len(line.get_xdata()) for line in ax.get_lines() if line.get_marker() == ".")
+    assert drawn == n_drops == 8  # 2 films x 4 spots, every drop drawn
+
+
+def test_the_healing_figure_has_a_log_time_axis_and_names_the_datum():
+    from plgafit.healing import FlowLaw, PoreGeometry, TemperatureHistory, heal
+    from plgafit.plotting import healing_figure_png
+
+    g = PoreGeometry(2.5e-6, 0.25e-6, 50e-6)
+    entries = []
+    for T in (40.0, 65.0):  # t85 two and a half decades apart
+        law = FlowLaw.from_prefactor(31e-3, 3.2e-26, 206e3)
+        res = heal(g, law, TemperatureHistory.isothermal(T + 273.15), level="linear")
+        entries.append({"temperature_C": T, **res.summary()})
+    import io
+
+    from matplotlib.image import imread
+
+    png = healing_figure_png(entries)
+    assert imread(io.BytesIO(png)).shape[2] in (3, 4)
+    import plgafit.plotting as P
+
+    fig = P._healing_figure(entries)
+    assert fig.axes[0].get_xscale() == "log"
+    assert "far free surface" in fig.axes[0].get_title()

@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from plgafit.constants import ZERO_CELSIUS
 from plgafit.errors import ExtrapolationWarning, PlgafitError, PlgafitWarning
 from plgafit.fitting._result import require_setpoints
 from plgafit.io import iter_data_files, load
@@ -340,6 +341,14 @@ def build_sections(groups: dict[str, list], *, tga_window: float | None = 3600.0
     if "dma_frequency_sweep" in groups:
         peaks = [p for m in groups["dma_frequency_sweep"] for p in loss_peaks(m)]
         found = [p for p in peaks if p["in_range"]]
+        left_out = [p for p in peaks if not p["in_range"]]
+        if left_out:
+            # every temperature without a loss peak is named, in the card and as a warning
+            card.setdefault("fits", {}).setdefault("skipped", {})["tau_s temperatures"] = [
+                f"{p['T'] - 273.15:g} °C: {p['reason']}" for p in left_out]
+            warnings.warn("tau_s: no loss peak in range at " + ", ".join(
+                f"{p['T'] - 273.15:g}" for p in left_out) + " °C (left out of the Arrhenius "
+                "fit)", PlgafitWarning, stacklevel=2)
         arr = _arrhenius_or_skip(card, "tau_s", [p["T"] for p in found],
                                  [p["T_measured"] for p in found], [p["tau_s"] for p in found],
                                  name="tau_s")
@@ -504,9 +513,9 @@ _DISPLAY = [
     ("viscoelastic.E0", "E(0), glassy E'", 1e-9, "GPa"),
     ("viscoelastic.E_s", "E_s", 1e-9, "GPa"),
     ("viscoelastic.E_r", "E_r = E_m", 1e-6, "MPa"),
-    ("thermal.Tg.storage_onset", "Tg, E' onset", 1.0, "K"),
-    ("thermal.Tg.loss_modulus_peak", "Tg, E'' peak", 1.0, "K"),
-    ("thermal.Tg.tan_delta_peak", "Tg, tan delta peak", 1.0, "K"),
+    ("thermal.Tg.storage_onset", "Tg, E' onset", 1.0, "°C"),
+    ("thermal.Tg.loss_modulus_peak", "Tg, E'' peak", 1.0, "°C"),
+    ("thermal.Tg.tan_delta_peak", "Tg, tan delta peak", 1.0, "°C"),
     ("surface.contact_angle", "water contact angle", 1.0, "deg"),
     ("surface.gamma", "gamma (Berthelot, water only)", 1e3, "mN/m"),
     ("solvent.C1", "solvent C1", 100.0, "%"),
@@ -540,6 +549,9 @@ def card_report(card: dict, fits: dict | None = None) -> str:
     what = (f"plgafit material card (schema version {card['schema_version']})"
             if "schema_version" in card else "plgafit card fragment (fitted sections only)")
     lines = [f"{what}, {len(card.get('inputs', []))} input file(s); {MARKER} {__version__}",
+             "",
+             "  ± is the card's stderr: the standard error scaled by t(dof)/z so that ± 2 stderr",
+             "  is a 95.4 % interval; the fit reports further down print unscaled standard errors.",
              ""]
     for path, label, k, unit in _DISPLAY:
         q = _get(card, path)
@@ -547,7 +559,8 @@ def card_report(card: dict, fits: dict | None = None) -> str:
             continue
         se = q["stderr"]
         err = f" ± {se * k:.3g}" if se is not None else " (no stderr)"
-        lines.append(f"  {label:<32} {q['value'] * k:.4g}{err} {unit}")
+        value = q["value"] * k - (ZERO_CELSIUS if unit == "°C" else 0.0)
+        lines.append(f"  {label:<32} {value:.4g}{err} {unit}")
     for path, label, unit in _GROUPS:
         g = _get(card, path)
         if g is None:
@@ -568,6 +581,13 @@ def card_report(card: dict, fits: dict | None = None) -> str:
         lines.append(f"  {'mu (shear, heals pores)':<32} {q['value']:.4g} Pa s at "
                      f"{mu['T_ref']['value']:.2f} K{rel}; = ({_mu_terms(mu['from'])})/3, SLS "
                      f"share {100 * mu['sls_share_at_T_ref']:.2g} %")
+    skipped = card.get("fits", {}).get("skipped", {})
+    if skipped:
+        lines.append("")
+        lines.append("  left out:")
+        for what, why in skipped.items():
+            for reason in why if isinstance(why, list) else [why]:
+                lines.append(f"    {what}: {reason}")
     pr = card.get("prony")
     if pr:
         terms = ", ".join(f"E={t['E']['value']:.4g} Pa tau={t['tau']['value']:.4g} s"
@@ -577,7 +597,8 @@ def card_report(card: dict, fits: dict | None = None) -> str:
     for name, fit in (fits or {}).items():
         for f in fit if isinstance(fit, list) else [fit]:
             source = f.details.get("source_path")
-            lines += ["", f"== {name}" + (f": {source}" if source else "") + " ==", f.report()]
+            lines += ["", f"== {name}" + (f": {source}" if source else "")
+                      + " (unscaled standard errors) ==", f.report()]
             start = f.details.get("hold_start")
             if start:
                 lines.append(f"[[Hold]] starts at {start['time_s']:.4g} s ({start['method']}; "

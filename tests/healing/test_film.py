@@ -108,6 +108,7 @@ def fig5a():
             for rho in (0.025, 0.05)}
 
 
+@pytest.mark.slow
 def test_rim_fillet_does_not_matter(fig5a):
     rel = fig5a[0.05].events / fig5a[0.025].events - 1.0
     # HEALING_NUMERICS.md: fillets of 0.025-0.05 a0 move the 15/50/85 % times by < 0.1 %

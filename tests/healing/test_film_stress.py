@@ -15,6 +15,7 @@ from plgafit.errors import UsageError
 from plgafit.healing import film
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("aspect, thickness, fractions, n", [
     (1.0, 1.2, (0.5, 0.85, 0.999), 8),      # the thinnest film, healed to 99.9 %
     (2.0, 3.0, (0.85, 0.999), 8),

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
+from plgafit.errors import FitError
 from plgafit.healing import FlowLaw, PoreGeometry, TemperatureHistory, heal, table
 
 FIG9 = PoreGeometry(a0=2.5e-6, b0=7e-6, H0=25e-6)   # a0/b0 = 2.5/7, H0/b0 = 25/7
@@ -113,7 +114,7 @@ def test_cli_nonlinear_json_and_plot(tmp_path, capsys):
 
 
 def test_progress_bar_draws_on_a_terminal(monkeypatch):
-    from plgafit import cli
+    from plgafit.cli import commands as cli
 
     buf = io.StringIO()
     monkeypatch.setattr(cli.sys, "stderr", buf)
@@ -123,3 +124,21 @@ def test_progress_bar_draws_on_a_terminal(monkeypatch):
     bar.close()
     text = buf.getvalue()
     assert "[#####.....]  50.0 %" in text and "[##########] 100.0 %" in text
+
+
+def test_a_nonlinear_run_stops_at_its_time_budget():
+    # issue 8 §3: every healing run has a time budget and ends with a clear error beyond it
+    with pytest.raises(FitError, match=r"time budget of 0\.001 s"):
+        heal(FIG9, FlowLaw(gamma_over_eta=1e-12), TemperatureHistory.isothermal(330.0),
+             level="nonlinear", time_budget=1e-3)
+
+
+def test_readable_durations():
+    from plgafit.units import readable_duration
+
+    # the unit that reads best: s below 2 min, min below 2 h, h below 2 d, d below 2 yr
+    assert readable_duration(45.0) == "45 s"
+    assert readable_duration(600.0) == "10 min"
+    assert readable_duration(5.4e4) == "15 h"
+    assert readable_duration(1.9e5) == "2.2 d"
+    assert readable_duration(1e8) == "3.17 yr"

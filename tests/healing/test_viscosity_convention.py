@@ -127,3 +127,44 @@ def test_export_with_a_large_E_inf_warns_that_the_pore_never_heals(card, tmp_pat
                 math.inf)[0]
     assert 1 - stop == pytest.approx(deep, rel=1e-2)
     assert "t85 is never reached" in err
+
+
+def test_heal_cli_from_a_card_uses_mu_and_says_so(card, tmp_path, capsys):
+    """Issue 8 acceptance: t85 = τ85 V0^(1/3) μ(50 °C)/γ, μ and γ from the card, within the
+    stated error of the level, and the JSON names the viscosity and the depth datum."""
+    import json
+    import math
+
+    from plgafit.card import write_card
+    from plgafit.cli import main
+    from plgafit.constants import R
+    from plgafit.healing import film, table
+
+    path = tmp_path / "card.json"
+    write_card(card, path)
+    assert main(["heal", "--card", str(path), "--volume", "91.6um3", "--aspect", "0.357",
+                 "--H0", "25um", "--temperature", "50", "--json"]) == 0
+    entry = json.loads(capsys.readouterr().out)[0]
+    assert entry["material"]["viscosity"] == "mu" and "E_s tau_1 + E_r tau_m" in \
+        entry["material"]["definition"]
+    assert "initial free surface" in entry["datum"]
+    v, T = card["viscoelastic"], 50.0 + ZERO_CELSIUS
+
+    def at(name):
+        g = v[name]
+        return g["at_T_ref"]["value"] * math.exp(g["Q"]["value"] / R
+                                                 * (1 / T - 1 / g["T_ref"]["value"]))
+
+    tau_s, tau_m = at("tau_s"), at("tau_m")
+    mu = (v["E_s"]["value"] / (1 / tau_s + 1 / tau_m) + v["E_r"]["value"] * tau_m) / 3
+    gamma = card["surface"]["gamma"]["value"]
+    assert entry["material"]["viscosity_Pa_s"] == pytest.approx(mu, rel=1e-12)
+    # the level's own τ85: a fresh nonlinear run of this pore (its error 6e-4 at this
+    # resolution), independent of the interpolated table the CLI used
+    g = PoreGeometry.from_volume(91.6e-18, 0.357, 25e-6)
+    run = film.simulate(g.a0, g.b0, g.H0, fractions=(0.85,), resolution=film.resolution_for(1e-2))
+    tau85 = run.events[0] / g.V0 ** (1 / 3)
+    assert entry["level"] == "table"
+    bound = table.load().error + 1e-3   # the table's stated error plus the fresh run's
+    h = entry["healing"][0]
+    assert h["t_s"] == pytest.approx(tau85 * g.V0 ** (1 / 3) * mu / gamma, rel=bound)

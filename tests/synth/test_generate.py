@@ -341,3 +341,27 @@ def test_parameters_are_frozen_and_serializable():
     # Derived quantities of the truth (PHYSICS.md §1-2), 4 and 3 significant digits.
     assert float(f"{float(TRUTH.tau_m(40 + ZERO_CELSIUS)):.4g}") == 1469
     assert float(f"{TRUTH.gamma * 1e3:.3g}") == 31.3
+
+
+def test_sub_millisecond_sampling_prints_times_that_load_back(tmp_path):
+    """0.5 ms sampling past 100 s: TRIOS text's 6 digits printed 100.001 twice and the loader
+    refused the file (issue 8 §3). The time column gets the digits its sampling needs."""
+    from plgafit.io import load
+    from plgafit.synth import Protocol, write
+
+    protocol = Protocol(relaxation_temperatures=(60.0 + 273.15,), relaxation_dt=5e-4,
+                        relaxation_tau_multiple=15.0)   # 190 s at 60 °C
+    data = generate("stress_relaxation", protocol=protocol, seed=1)
+    rec = write(data, tmp_path / "fast.txt", "trios_text")
+    import warnings
+
+    from plgafit.errors import LoaderWarning
+
+    with warnings.catch_warnings():
+        # 15 τ_m runs the stress into the transducer noise: a few negative moduli, warned of
+        warnings.simplefilter("ignore", LoaderWarning)
+        loaded = load(rec.path).relaxations[0].time
+    true = data.steps[0].arrays["time"]
+    assert loaded.size == true.size
+    # printed with 2 digits beyond t_max/dt: each time within 1 % of an interval
+    assert np.max(np.abs(loaded - true)) < 0.01 * 5e-4

@@ -102,7 +102,9 @@ def fit_contact_angle(theta_deg, *, samples: Sequence[str] | None = None,
             raise FitError("samples must give one label per drop")
         for lab in dict.fromkeys(labels.tolist()):
             m, s, k = _stats(theta[labels == lab])
-            per_sample[str(lab) or "(unnamed)"] = {"mean_deg": m, "sd_deg": s, "n": k}
+            per_sample[str(lab) or "(unnamed)"] = {
+                "mean_deg": m, "sd_deg": s, "n": k,
+                "angles_deg": [float(x) for x in theta[labels == lab]]}
         means = np.array([p["mean_deg"] for p in per_sample.values()])
         if means.size >= 2:
             # Drops of one film share its offset: the pooled mean's standard error comes from

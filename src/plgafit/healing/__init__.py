@@ -46,13 +46,15 @@ from plgafit.healing.history import (
     ShearViscosity,
     TemperatureHistory,
 )
+from plgafit.vocabulary import DATUMS as VOCABULARY_DATUMS
+from plgafit.vocabulary import HEALING_LEVELS
 
 __all__ = ["DATUMS", "LEVELS", "ArrheniusViscosity", "FlowLaw", "HealingResult", "PoreGeometry",
            "ShearViscosity", "TemperatureHistory", "heal"]
 
-LEVELS = ("auto", "sphere", "linear", "nonlinear", "table")
+LEVELS = HEALING_LEVELS
 #: Depth datums of the bounded levels (module docstring).
-DATUMS = ("initial", "wall")
+DATUMS = VOCABULARY_DATUMS
 
 
 @dataclass(frozen=True)

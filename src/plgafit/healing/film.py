@@ -75,6 +75,7 @@ from scipy.sparse import csr_matrix
 
 from plgafit.errors import FitError, UsageError
 from plgafit.healing._ring import ring_kernels
+from plgafit.vocabulary import DATUMS as VOCABULARY_DATUMS
 
 __all__ = ["FilmRun", "Resolution", "resolution_for", "simulate", "solve_velocity"]
 
@@ -535,7 +536,7 @@ def _hermite_root(d0, d1, m0, m1, target):
 
 
 #: Depth datums: the initial free surface z = H0 (the default), or the surface at the wall.
-DATUMS = ("initial", "wall")
+DATUMS = VOCABULARY_DATUMS
 
 #: Narrowest pore the level accepts: below it the walls zip shut through a cusp (a0/b0 = 0.2
 #: sharpens its tip below 2e-4 b0 by a depth of 0.84 b0; 0.3 passes at 2.7e-4 b0).

@@ -77,6 +77,7 @@ from scipy import integrate, optimize, special
 
 from plgafit.errors import ConvergenceWarning, PlgafitError, UsageError
 from plgafit.models.prony import PronySeries
+from plgafit.vocabulary import BASES as VOCABULARY_BASES
 
 __all__ = [
     "BASES",
@@ -96,7 +97,7 @@ __all__ = [
 ]
 
 #: Substrate conditions: a symmetry plane (the paper's choice) or a bonded film.
-BASES = ("free-slip", "no-slip")
+BASES = VOCABULARY_BASES
 
 #: Beyond this kH, 1 − F(kH) < 1e-17 for both bases: the film is "infinitely deep" for the mode.
 _FLAT_KH = 24.0

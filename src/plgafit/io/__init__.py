@@ -32,6 +32,7 @@ from plgafit.io import netzsch, table, trios_json, trios_lims, trios_text, ua
 from plgafit.io._assemble import ParsedFile, build
 from plgafit.io._text import NotUTF8, read_text_file
 from plgafit.types import KINDS, Measurement
+from plgafit.vocabulary import FILE_FORMATS
 
 logger = logging.getLogger(__name__)
 
@@ -43,10 +44,7 @@ _OLE = b"\xd0\xcf\x11\xe0\xa1\xb1\x1a\xe1"
 _MAP_SIZE = 1 << 22  # text files larger than this are memory-mapped
 _ZIP = b"PK\x03\x04"
 
-FORMATS = (
-    "trios_lims", "trios_text", "trios_csv", "trios_json", "trios_excel", "eplexor",
-    "ta_universal", "netzsch", "plgafit_tidy", "table",
-)
+FORMATS = FILE_FORMATS
 #: File endings a folder walk picks up.
 DATA_EXTENSIONS = {".txt", ".csv", ".tsv", ".dat", ".json", ".xls", ".xlsx", ".asc"}
 

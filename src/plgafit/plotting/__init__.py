@@ -84,20 +84,28 @@ def plot_relaxation(fit):
 
 
 def plot_contact_angle(fit):
-    """Each film's drops with its mean, and the pooled mean ± 2 stderr."""
+    """Every drop, each film's mean ± SD, and the pooled mean with its ± 2 stderr band."""
     fig, ax, _ = _figure(residuals=False)
     per = fit.details["per_sample"]
-    for i, (name, s) in enumerate(per.items()):
-        ax.errorbar([i], [s["mean_deg"]], yerr=[s["sd_deg"] if s["n"] > 1 else 0], fmt="o",
-                    capsize=4, label=f"{name} (n = {s['n']})")
+    for i, s in enumerate(per.values()):
+        drops = s.get("angles_deg", [])
+        jitter = np.linspace(-0.12, 0.12, len(drops)) if len(drops) > 1 else np.zeros(len(drops))
+        ax.plot(i + jitter, drops, ".", color="0.45", ms=5,
+                label="drops (one per spot)" if i == 0 else None)
+        ax.errorbar([i + 0.25], [s["mean_deg"]], yerr=[s["sd_deg"] if s["n"] > 1 else 0],
+                    fmt="o", capsize=4, color="C0",
+                    label="film mean ± SD of its drops" if i == 0 else None)
     m, se = fit.values["contact_angle"], fit.stderr["contact_angle"]
-    ax.axhline(m, color="k", lw=0.8)
+    ax.axhline(m, color="k", lw=0.8, label=f"pooled mean {m:.2f}°")
     if se is not None:
-        ax.axhspan(m - 2 * se, m + 2 * se, color="0.85", zorder=0)
-    ax.set_xticks(range(len(per)), list(per))
+        ax.axhspan(m - 2 * se, m + 2 * se, color="0.88", zorder=0,
+                   label=f"± 2 stderr of the pooled mean ({2 * se:.2f}°)")
+    ax.set_xticks(range(len(per)), [f"{k} (n = {v['n']})" for k, v in per.items()])
+    ax.set_xlim(-0.6, len(per) - 0.4)
     ax.set_ylabel("water contact angle [deg]")
-    ax.set_title(f"gamma = {1e3 * fit.values['gamma']:.3g} mN/m (Berthelot, water only)")
-    ax.legend(fontsize="small")
+    ax.set_title(f"Water contact angle: gamma = {1e3 * fit.values['gamma']:.3g} mN/m "
+                 "(Berthelot, Eq. 10)")
+    ax.legend(fontsize="small", loc="best")
     return fig
 
 
@@ -113,8 +121,12 @@ def plot_loss_peaks(peaks: list[dict]):
                 label=f"{p['T'] - ZERO_CELSIUS:.0f} °C: tau_s = {p['tau_s']:.3g} s")
         rax.plot(c["x"], c["residual"], "o", ms=3, color=line.get_color())
     ax.set_ylabel("ln E'' [Pa]")
-    ax.legend(fontsize="small")
-    ax.set_title("Loss peaks (peaks outside the window are not drawn)")
+    # outside the axes: the peaks run across the whole frequency window
+    ax.legend(fontsize="small", loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    missing = [f"{p['T'] - ZERO_CELSIUS:.0f}" for p in peaks if not p.get("in_range")]
+    ax.set_title("Loss peaks of the frequency sweeps (Eq. 12b)" + (
+        f"\nno peak in the window at {', '.join(missing)} °C" if missing else ""),
+        fontsize="medium")
     rax.set_xlabel("ln omega [rad/s]")
     rax.set_ylabel("residual")
     return fig
@@ -140,14 +152,19 @@ def plot_temperature_sweep(fit):
     markers = {"Tg_storage_onset": ":", "Tg_loss_modulus_peak": "--", "Tg_tan_delta_peak": "-."}
     for key, style in markers.items():
         ax.axvline(fit.values[key] - ZERO_CELSIUS, color="k", ls=style, lw=0.8,
-                   label=f"{key} = {fit.values[key] - ZERO_CELSIUS:.2f} °C")
+                   label=f"{_TG_LABELS[key]} = {fit.values[key] - ZERO_CELSIUS:.2f} °C")
     ax.axhline(fit.values["E0"], color="0.5", lw=0.8, label=f"E(0) = {fit.values['E0']:.4g} Pa")
     ax.set_yscale("log")
     rax.set_xlabel("T [°C]")
     ax.set_ylabel("E' (solid), E'' (dashed) [Pa]")
     ax.legend(fontsize="small")
-    ax.set_title("DMA temperature sweep: Tg by ASTM E1640")
+    ax.set_title(f"DMA temperature sweep at {fit.details['specimens'][0]['frequency_Hz']:g} Hz: "
+                 "Tg by ASTM E1640", fontsize="medium")
     return fig
+
+
+_TG_LABELS = {"Tg_storage_onset": "Tg, E' onset", "Tg_loss_modulus_peak": "Tg, E'' peak",
+              "Tg_tan_delta_peak": "Tg, tan delta peak"}
 
 
 def plot_solvent(fit):
@@ -160,18 +177,31 @@ def plot_solvent(fit):
             label=f"C1 = {100 * fit.values['C1']:.3g} %, A = {fit.values['A']:.3g} 1/s")
     ax.set_ylabel("mass loss [%]")
     ax.legend()
-    ax.set_title(fit.details.get("name") or "Solvent escape (Eq. 14)")
+    start = fit.details.get("hold_start", {})
+    T = fit.details.get("hold_temperature_nominal_K")
+    where = Path(fit.details.get("source_path") or "").name
+    ax.set_title("Solvent escape (Eq. 14)" + (f", {T - ZERO_CELSIUS:.1f} °C hold" if T else "")
+                 + (f": {where}" if where else "") + (
+                     f"\nt from the hold start at {start['time_s']:.4g} s" if start else ""),
+                 fontsize="medium")
     rax.plot(t, 100 * np.asarray(c["residual"]), ".", ms=2)
     rax.set_xlabel("t [min]")
     rax.set_ylabel("residual [%]")
     return fig
 
 
+#: Titles of the Arrhenius figures, by the name of the fit in the card.
+_ARRHENIUS_TITLES = {
+    "dma_frequency_sweep": "tau_s from the loss peaks (Arrhenius)",
+    "tga_arrhenius": "solvent escape rate A (Arrhenius, Eq. 14)",
+}
+
+
 def plot_fit(name: str, fit):
     """The figure for a fit, by its model, or None when there is nothing to draw."""
     model = getattr(fit, "model", None)
     if model == "arrhenius" and "points" in fit.details:
-        return plot_arrhenius(fit, title=name)
+        return plot_arrhenius(fit, title=_ARRHENIUS_TITLES.get(name, f"Arrhenius: {name}"))
     if model == "stress_relaxation":
         return plot_relaxation(fit)
     if model == "dma_temperature_sweep":
@@ -184,7 +214,12 @@ def plot_fit(name: str, fit):
 
 
 def healing_figure_png(entries: list[dict]) -> bytes:
-    """Depth ratio against time (log axis) for each history of a ``plgafit heal`` run, PNG.
+    """:func:`_healing_figure` as PNG bytes."""
+    return figure_png(_healing_figure(entries))
+
+
+def _healing_figure(entries: list[dict]):
+    """Depth ratio against time (log axis) for each history of a ``plgafit heal`` run.
 
     With surface profiles in the entries (``--profile-times``), a second panel draws them
     (the paper's Fig. 4b). The time axis is logarithmic, so that curves at 37 and 65 °C, two
@@ -221,7 +256,7 @@ def healing_figure_png(entries: list[dict]) -> bytes:
         axes[1].set_ylabel("z [µm]")
         axes[1].set_aspect("equal", adjustable="datalim")
         axes[1].legend(fontsize="x-small")
-    return figure_png(fig)
+    return fig
 
 
 def save_healing_figure(entries: list[dict], path: str | Path) -> Path:

@@ -310,7 +310,27 @@ def _column_text(step: SynthStep, column: _Column, number: Callable[[float], str
         raise ValueError(f"step {step.name!r}: column {column.key!r} has non-finite values")
     if column.dimension is not None:
         values = parse_unit(column.unit, column.dimension).from_si(values)
+    if column.key == "time" and values.size > 1:
+        number = _resolving(values, number)
     return [number(v) for v in values.tolist()]
+
+
+def _resolving(values: np.ndarray, number: Callable[[float], str]) -> Callable[[float], str]:
+    """The format's number, or one with enough digits that no two sampling times print alike.
+
+    A format's fixed digits (6 in TRIOS text) cannot separate times 1 ms apart beyond 1000 s;
+    the loaders then refuse the repeated times. Two digits beyond the ratio of the largest time
+    to the smallest interval resolve every interval to 1 %.
+    """
+    steps = np.diff(values)
+    steps = steps[steps > 0]
+    if steps.size == 0:
+        return number
+    texts = [number(v) for v in values.tolist()]
+    if len(set(texts)) == len(texts):
+        return number
+    digits = math.ceil(math.log10(float(np.max(np.abs(values))) / float(steps.min()))) + 2
+    return lambda x: format(x, f".{digits}g")
 
 
 def _rows(

@@ -1,30 +1,30 @@
-"""The ``plgafit`` command line.
+"""The verbs of the ``plgafit`` command line (:mod:`plgafit.cli` parses and dispatches).
 
-Each verb is a thin layer over :mod:`plgafit.pipeline` or :mod:`plgafit.synth`. A user error
-prints one line on stderr and exits 1 (data) or 2 (usage), never a traceback. Heavy modules are
-imported inside the verbs so that ``plgafit --help`` stays fast.
+Each verb is a thin layer over :mod:`plgafit.pipeline`, :mod:`plgafit.healing` or
+:mod:`plgafit.synth`; heavy modules are imported inside the verbs. Every output is checked
+before any work starts and written atomically at the end (:mod:`plgafit.atomic`).
 """
 
 from __future__ import annotations
 
-import argparse
-import json
-import logging
-import re
 import sys
-from collections.abc import Sequence
 
-from plgafit import __version__
-from plgafit.errors import PlgafitError, UsageError
-
-logger = logging.getLogger("plgafit")
+from plgafit.cli import FIT_KINDS
+from plgafit.errors import UsageError
+from plgafit.vocabulary import KIND_NAMES
 
 
-class _Parser(argparse.ArgumentParser):
-    """An ArgumentParser whose errors are one line and a UsageError."""
+def _log():
+    """The CLI's logger (logging is imported when a command runs, not for --help)."""
+    import logging
 
-    def error(self, message: str):
-        raise UsageError(f"{self.prog}: {message}")
+    return logging.getLogger("plgafit")
+
+
+def _write_json(doc) -> None:
+    import json
+
+    sys.stdout.write(json.dumps(doc, indent=2, ensure_ascii=False) + "\n")
 
 
 def _fmt_temps(temps) -> str:
@@ -32,12 +32,12 @@ def _fmt_temps(temps) -> str:
     return ", ".join(shown) + " °C" if shown else "none"
 
 
-def _cmd_inspect(args) -> int:
+def cmd_inspect(args) -> int:
     from plgafit.pipeline import inspect_paths
 
     entries = inspect_paths(args.paths, kind=args.kind, format=args.format)
     if args.json:
-        sys.stdout.write(json.dumps(entries, indent=2, ensure_ascii=False) + "\n")
+        _write_json(entries)
     else:
         for e in entries:
             lines = [e["path"]]
@@ -64,7 +64,7 @@ def _cmd_inspect(args) -> int:
     return 1 if any(e.get("error") for e in entries) else 0
 
 
-def _cmd_synth(args) -> int:
+def cmd_synth(args) -> int:
     from plgafit.synth import DEFAULT_SEED, Protocol, generate_dataset
 
     if args.thin_after is not None and args.thin_after <= 0:
@@ -73,7 +73,7 @@ def _cmd_synth(args) -> int:
     seed = DEFAULT_SEED if args.seed is None else args.seed
     manifest = generate_dataset(args.outdir, protocol=protocol, seed=seed)
     for rec in manifest:
-        logger.info("wrote %s (%s, %s)", rec.path, rec.kind, rec.format)
+        _log().info("wrote %s (%s, %s)", rec.path, rec.kind, rec.format)
     sys.stdout.write(f"wrote {len(manifest)} file(s) to {args.outdir}\n")
     return 0
 
@@ -94,7 +94,7 @@ def _celsius_to_K(text: str | None) -> float | None:
     return T
 
 
-def _cmd_card(args) -> int:
+def cmd_card(args) -> int:
     import math
     from pathlib import Path
 
@@ -116,7 +116,7 @@ def _cmd_card(args) -> int:
     outputs += _figures(args, fits)
     write_all_atomic(outputs)
     if args.json:
-        sys.stdout.write(json.dumps(card, indent=2, ensure_ascii=False) + "\n")
+        _write_json(card)
     else:
         sys.stdout.write(report)
         sys.stdout.write(f"wrote {out} and {report_path}\n")
@@ -137,29 +137,21 @@ def _figures(args, fits) -> list[tuple]:
     return [(folder / name, png) for name, png in figures]
 
 
-_FIT_KINDS = {
-    "fit-relaxation": ("stress_relaxation",),
-    "fit-dma": ("dma_temperature_sweep", "dma_frequency_sweep"),
-    "fit-contact-angle": ("contact_angle",),
-    "fit-tga": ("tga_isothermal",),
-}
-
-
-def _cmd_fit(args) -> int:
+def cmd_fit(args) -> int:
     from plgafit.pipeline import card_report, fragment
 
     options = {}
     if args.command == "fit-tga":
         options["tga_window"] = _window(args.window)
         options["hold_starts"] = _hold_starts(args)
-    frag, fits = fragment(args.paths, _FIT_KINDS[args.command], kinds=_kinds(args), **options)
+    frag, fits = fragment(args.paths, FIT_KINDS[args.command], kinds=_kinds(args), **options)
     figures = _figures(args, fits)
     if figures:
         from plgafit.atomic import write_all_atomic
 
         write_all_atomic(figures)
     if args.json:
-        sys.stdout.write(json.dumps(frag, indent=2, ensure_ascii=False) + "\n")
+        _write_json(frag)
     else:
         sys.stdout.write(card_report(frag, fits))
     return 0 if all(getattr(f, "success", True) for f in _flat(fits)) else 1
@@ -182,7 +174,7 @@ def _window(text: str) -> float | None:
     return value
 
 
-def _cmd_validate(args) -> int:
+def cmd_validate(args) -> int:
     from plgafit.card import load_card
 
     card = load_card(args.card)
@@ -191,7 +183,7 @@ def _cmd_validate(args) -> int:
     return 0
 
 
-def _cmd_export(args) -> int:
+def cmd_export(args) -> int:
     import math
 
     from plgafit.card import load_card
@@ -223,8 +215,9 @@ _LENGTH_RANGE = {"a0": (1e-9, 1e-3), "b0": (1e-9, 1e-3), "H0": (1e-9, 1e-2)}
 _VOLUME_RANGE = (1e-27, 1e-9)      # 1 nm³ to 1 mm³
 _ASPECT_RANGE = (1e-3, 1e3)        # a0/b0
 _MAX_TEMPERATURES = 10_000
-_QUANTITY = re.compile(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([A-Za-zµμ]+)?"
-                       r"\s*(\^?3|³)?\s*")
+#: A number with an optional length unit and an optional cube: 2.5um, 91.6um3, 9e-17 m^3.
+_QUANTITY = (r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([A-Za-zµμ]+)?"
+             r"\s*(\^?3|³)?\s*")
 
 
 def _length(text: str, name: str, power: int = 1) -> float:
@@ -239,7 +232,9 @@ def _length(text: str, name: str, power: int = 1) -> float:
 
     what = "volume" if power == 3 else "length"
     example = "91.6um3" if power == 3 else "2.5um"
-    m = _QUANTITY.fullmatch(text)
+    import re
+
+    m = re.fullmatch(_QUANTITY, text)
     if not m:
         raise UsageError(f"--{name}: a {what} with its unit such as {example} was expected, "
                          f"not {text!r}")
@@ -386,7 +381,7 @@ def _check_temperatures(law, temperatures, allow: bool) -> None:
                          "--extrapolate to compute it anyway")
 
 
-def _cmd_heal(args) -> int:
+def cmd_heal(args) -> int:
     from plgafit.healing import PoreGeometry, TemperatureHistory, heal
 
     law = _flow_law(args)
@@ -447,7 +442,7 @@ def _cmd_heal(args) -> int:
         check_output(args.plot)
         figure = healing_figure_png(out)
     if args.json:
-        sys.stdout.write(json.dumps(out, indent=2) + "\n")
+        _write_json(out)
     else:
         sys.stdout.write(_heal_table(geometry, fractions, out))
     if figure is not None:
@@ -477,16 +472,6 @@ def _heal_table(geometry, fractions, out) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _inputs(args) -> list[str]:
-    """The files and folders a command reads: no output may replace one of them."""
-    out: list[str] = []
-    for name in ("paths", "card", "history"):
-        value = getattr(args, name, None)
-        if value:
-            out += value if isinstance(value, list) else [value]
-    return out
-
-
 def _per_path(items, option: str, convert) -> dict | None:
     """A repeatable ``[PATH=]VALUE`` option as {path or "*": value} (plgafit.pipeline.per_path).
 
@@ -506,11 +491,9 @@ def _per_path(items, option: str, convert) -> dict | None:
 
 def _kinds(args) -> dict[str, str] | None:
     """``--kind`` as {path or "*": kind}: ``KIND`` for every file, ``PATH=KIND`` for one."""
-    from plgafit.types import KINDS
-
     def kind(text: str) -> str:
-        if text not in KINDS:
-            raise ValueError(f"unknown kind {text!r}; expected one of {', '.join(KINDS)} "
+        if text not in KIND_NAMES:
+            raise ValueError(f"unknown kind {text!r}; expected one of {', '.join(KIND_NAMES)} "
                              "(or PATH=KIND)")
         return text
 
@@ -530,178 +513,3 @@ def _hold_starts(args) -> dict[str, float] | None:
     return _per_path(getattr(args, "hold_start", None), "--hold-start", seconds)
 
 
-_HOLD_HELP = ("start of the TGA hold, s from the start of the run (SECONDS for every file, "
-              "PATH=SECONDS for one; repeatable); default: the first reading within 0.5 K of "
-              "the hold temperature, reported in the fit")
-
-#: The export formats (plgafit.export.FORMATS; not imported here, to keep --help light).
-_EXPORT_FORMATS = ("abaqus", "ansys", "lsdyna", "csv", "json")
-
-_KIND_HELP = ("the measurement kind of files whose content does not tell it: KIND for every "
-              "file, PATH=KIND for one file or folder (repeatable). Files in a folder that "
-              "hold no known kind are skipped with a warning")
-
-
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser (exposed for documentation and tests)."""
-    from plgafit.io import FORMATS
-    from plgafit.types import KINDS
-
-    p = _Parser(prog="plgafit", description="Characterize PLGA films from instrument files and "
-                "predict pore healing.")
-    p.add_argument("--version", action="version", version=f"plgafit {__version__}")
-    p.add_argument("-v", "--verbose", action="count", default=0,
-                   help="log progress (-v) or debugging detail (-vv) to stderr")
-    sub = p.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
-    sp = sub.add_parser("inspect", help="recognise instrument files and summarise them in SI")
-    sp.add_argument("paths", nargs="+", metavar="PATH", help="files or folders")
-    sp.add_argument("--json", action="store_true", help="print a JSON list, one object per file")
-    sp.add_argument("--kind", choices=sorted(KINDS), help="override the detected kind")
-    sp.add_argument("--format", choices=FORMATS, help="override the detected format")
-    sp.set_defaults(func=_cmd_inspect)
-    sc = sub.add_parser("card", help="run every fitter and write the material card")
-    sc.add_argument("paths", nargs="+", metavar="PATH", help="files or folders")
-    sc.add_argument("-o", "--output", required=True, metavar="CARD", help="card file to write")
-    sc.add_argument("--prony-temperature", metavar="CELSIUS",
-                    help="temperature at which the Prony series is exact (default: T_ref of "
-                    "tau_m)")
-    sc.add_argument("--E-inf", type=float, default=0.0, metavar="PA",
-                    help="long-term modulus added to the Prony series (default 0)")
-    sc.add_argument("--json", action="store_true", help="print the card instead of the report")
-    sc.add_argument("--plot", metavar="DIR", help="write the fit figures into DIR")
-    sc.add_argument("--kind", action="append", metavar="[PATH=]KIND", help=_KIND_HELP)
-    sc.add_argument("--hold-start", action="append", metavar="[PATH=]SECONDS",
-                    help=_HOLD_HELP)
-    sc.set_defaults(func=_cmd_card)
-    for verb, kinds in _FIT_KINDS.items():
-        sf = sub.add_parser(verb, help=f"fit {' and '.join(k.replace('_', ' ') for k in kinds)}"
-                            " files; prints a report, or a card fragment with --json")
-        sf.add_argument("paths", nargs="+", metavar="PATH", help="files or folders")
-        sf.add_argument("--json", action="store_true", help="print a card fragment")
-        sf.add_argument("--plot", metavar="DIR", help="write the fit figures into DIR")
-        sf.add_argument("--kind", action="append", metavar="[PATH=]KIND", help=_KIND_HELP)
-        if verb == "fit-tga":
-            sf.add_argument("--hold-start", action="append", metavar="[PATH=]SECONDS",
-                            help=_HOLD_HELP)
-            sf.add_argument("--window", default="3600", metavar="SECONDS|all",
-                            help="fit the first SECONDS of each hold (default 3600, the "
-                            "paper's first hour) or 'all'")
-        sf.set_defaults(func=_cmd_fit)
-    sv = sub.add_parser("validate-card", help="check a material card against its schema")
-    sv.add_argument("card", metavar="CARD")
-    sv.set_defaults(func=_cmd_validate)
-    se = sub.add_parser("export-prony", help="write the card's Prony series for an FE code")
-    se.add_argument("card", metavar="CARD")
-    se.add_argument("--format", required=True, choices=_EXPORT_FORMATS)
-    se.add_argument("--temperature", metavar="CELSIUS",
-                    help="temperature at which to evaluate the series (default: the card's)")
-    se.add_argument("-o", "--output", metavar="FILE", help="file to write (default: stdout)")
-    se.add_argument("--E-inf", type=float, metavar="PA",
-                    help="long-term modulus for FE codes that need one (the paper's small E_3); "
-                    "its effect on the 85 %% healing time is measured and stated")
-    se.set_defaults(func=_cmd_export)
-    sh = sub.add_parser("heal", help="predict how fast a surface pore heals")
-    mat = sh.add_argument_group(
-        "material (every viscosity here is the shear viscosity mu, not the uniaxial eta_m of "
-        "the card, which is 3 mu)")
-    mat.add_argument("--card", help="material card: gamma, and mu(T) = (E_s tau_1 + E_r tau_m)/3 "
-                     "from its E_s, E_r, tau_s and tau_m")
-    mat.add_argument("--gamma", type=float, help="surface tension, N/m")
-    mat.add_argument("--eta0", type=float,
-                     help="shear-viscosity prefactor, Pa s (mu = eta0 e^(Q/RT))")
-    mat.add_argument("--Q", type=float, help="activation energy of the viscosity, J/mol")
-    mat.add_argument("--gamma-over-eta", type=float, metavar="M_PER_S",
-                     help="gamma/mu with mu the shear viscosity, m/s (with --Q: the prefactor "
-                     "gamma/mu0, e.g. the paper's wet film 7.9e21)")
-    geo = sh.add_argument_group("geometry (every length needs its unit: 2.5um, 25um, 91.6um3)")
-    geo.add_argument("--a0", help="pore half-width, e.g. 2.5um")
-    geo.add_argument("--b0", help="pore depth, e.g. 7um")
-    geo.add_argument("--H0", help="film thickness, e.g. 25um")
-    geo.add_argument("--volume", help="pore volume, e.g. 91.6um3")
-    geo.add_argument("--aspect", type=float, help="a0/b0")
-    geo.add_argument("--base", choices=["free-slip", "no-slip"], default="free-slip")
-    sh.add_argument("--temperature", help="°C: one value, a list '37,45', or start:stop:step")
-    sh.add_argument("--history", metavar="FILE",
-                    help="CSV 'time [s],temperature [°C]' of breakpoints (piecewise linear)")
-    sh.add_argument("--extrapolate", action="store_true",
-                    help="compute temperatures outside the material's plausible range (its "
-                    "fitted range widened by 20 K)")
-    sh.add_argument("--level", default="auto", choices=["auto", "sphere", "linear",
-                                                        "nonlinear", "table"])
-    sh.add_argument("--datum", default="initial", choices=["initial", "wall"],
-                    help="depth measured from the initial free surface (default, the closest "
-                    "to an unbounded film) or from the surface at the wall S0 (nonlinear)")
-    sh.add_argument("--healed", default="0.85", help="healing fractions (default 0.85)")
-    sh.add_argument("--rtol", type=float, default=0.01,
-                    help="relative error wanted in the healing times (default 0.01): "
-                         "--level auto picks the cheapest level that meets it")
-    sh.add_argument("--time-budget", type=float, default=600.0, metavar="SECONDS",
-                    help="stop a nonlinear run that takes longer (default 600 s)")
-    sh.add_argument("--profile-times", metavar="T1,T2",
-                    help="times in s at which to output the surface profile (JSON, --plot)")
-    sh.add_argument("--json", action="store_true", help="print JSON, one object per history")
-    sh.add_argument("--plot", metavar="FILE", help="write the healing curves to FILE (PNG)")
-    sh.set_defaults(func=_cmd_heal)
-    ss = sub.add_parser("synth", help="write a synthetic dataset of instrument files")
-    ss.add_argument("outdir", help="folder to write into (created if missing)")
-    ss.add_argument("--seed", type=int, default=None,
-                    help="random seed (default: the seed of the shipped data/plga-dry)")
-    ss.add_argument("--thin-after", type=float, default=None, metavar="SECONDS",
-                    help="keep every 0.01 s relaxation sample up to SECONDS, then about 200 per "
-                    "decade (default: keep all, as the paper's RSA3 recorded them)")
-    ss.set_defaults(func=_cmd_synth)
-    return p
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run the CLI; returns the exit code (0 ok, 1 data or fit error, 2 usage error)."""
-    import warnings
-
-    def _one_line(message, category, filename, lineno, file=None, line=None):
-        sys.stderr.write(f"plgafit: warning: {' '.join(str(message).split())}\n")
-
-    shown, warnings.showwarning = warnings.showwarning, _one_line
-    command = "plgafit"
-    try:
-        parser = build_parser()
-        args = parser.parse_args(argv)
-        command = args.command or command
-        logging.basicConfig(
-            level=logging.WARNING - 10 * min(args.verbose, 2),
-            format="%(levelname)s %(name)s: %(message)s", stream=sys.stderr,
-        )
-        if args.command is None:
-            parser.print_help(sys.stderr)
-            return 2
-        from plgafit.atomic import protect_inputs
-
-        with protect_inputs(_inputs(args)):
-            return args.func(args)
-    except PlgafitError as exc:
-        sys.stderr.write(f"plgafit: error: {' '.join(str(exc).split())}\n")
-        return exc.exit_code
-    except BrokenPipeError:
-        return 0
-    except OSError as exc:
-        where = f"{exc.filename}: " if exc.filename else ""
-        sys.stderr.write(f"plgafit: error: {where}{exc.strerror or exc}\n")
-        return 1
-    except KeyboardInterrupt:
-        sys.stderr.write("plgafit: interrupted\n")
-        return 130
-    except SystemExit:
-        raise
-    except BaseException as exc:  # a native reader's panic derives from BaseException
-        # Not a user error: a defect. One line, no traceback; every output is written
-        # atomically at the end of a command, so nothing was written.
-        text = " ".join(str(exc).split())[:300]
-        sys.stderr.write(f"plgafit: internal error in '{command}': {type(exc).__name__}: "
-                         f"{text} (nothing was written; please report this)\n")
-        logger.debug("internal error", exc_info=True)
-        return 3
-    finally:
-        warnings.showwarning = shown
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())

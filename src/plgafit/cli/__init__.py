@@ -1,0 +1,259 @@
+"""The ``plgafit`` command line: the parser and the dispatch (verbs in :mod:`.commands`).
+
+A user error prints one line on stderr and exits 1 (data), 2 (usage) or 3 (a defect), never a
+traceback. This module imports only argparse and the shared vocabulary, and the verbs are
+imported when one runs, so that ``plgafit --help`` stays within about 3x a bare interpreter.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from plgafit import __version__
+from plgafit.errors import PlgafitError, UsageError
+from plgafit.vocabulary import (
+    BASES,
+    DATUMS,
+    EXPORT_FORMATS,
+    FILE_FORMATS,
+    HEALING_LEVELS,
+    KIND_NAMES,
+)
+
+__all__ = ["FIT_KINDS", "build_parser", "main"]
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line and a UsageError."""
+
+    def error(self, message: str):
+        raise UsageError(f"{self.prog}: {message}")
+
+
+#: The fit-* verbs and the kinds each fits.
+FIT_KINDS = {
+    "fit-relaxation": ("stress_relaxation",),
+    "fit-dma": ("dma_temperature_sweep", "dma_frequency_sweep"),
+    "fit-contact-angle": ("contact_angle",),
+    "fit-tga": ("tga_isothermal",),
+}
+
+
+def _inputs(args) -> list[str]:
+    """The files and folders a command reads: no output may replace one of them."""
+    out: list[str] = []
+    for name in ("paths", "card", "history"):
+        value = getattr(args, name, None)
+        if value:
+            out += value if isinstance(value, list) else [value]
+    return out
+
+
+_HOLD_HELP = ("start of the TGA hold, s from the start of the run (SECONDS for every file, "
+              "PATH=SECONDS for one; repeatable); default: the first reading within 0.5 K of "
+              "the hold temperature, reported in the fit")
+
+_KIND_HELP = ("the measurement kind of files whose content does not tell it: KIND for every "
+              "file, PATH=KIND for one file or folder (repeatable). Files in a folder that "
+              "hold no known kind are skipped with a warning")
+
+
+class _Unbuilt:
+    """Stands for the arguments of a command this run does not parse: every call is a no-op.
+
+    argparse builds a formatter and looks up translations for every argument, about 0.3 ms
+    each; ``plgafit --help`` and a single verb need only their own.
+    """
+
+    def __getattr__(self, name):
+        return lambda *args, **kwargs: self
+
+
+def _command(sub, only: str | None, name: str, **kwargs):
+    """The subparser of ``name``, or an :class:`_Unbuilt` when only ``only`` is parsed.
+
+    With ``only=""`` (no command on the line: the top-level help) no subparser is built at
+    all: the command is listed in the help by the same pseudo-action argparse itself uses.
+    """
+    if only == "":
+        sub._choices_actions.append(sub._ChoicesPseudoAction(name, (), kwargs.get("help")))
+        sub.choices[name] = None
+        return _Unbuilt()
+    parser = sub.add_parser(name, **kwargs)
+    return parser if only is None or only == name else _Unbuilt()
+
+
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The argument parser (exposed for documentation and tests).
+
+    ``only`` names the one command whose arguments are built (every command is listed either
+    way); "" builds none (the top-level help); None builds them all.
+    """
+    p = _Parser(prog="plgafit", description="Characterize PLGA films from instrument files and "
+                "predict pore healing.")
+    p.add_argument("--version", action="version", version=f"plgafit {__version__}")
+    p.add_argument("-v", "--verbose", action="count", default=0,
+                   help="log progress (-v) or debugging detail (-vv) to stderr")
+    sub = p.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
+    sp = _command(sub, only, "inspect",
+                  help="recognise instrument files and summarise them in SI")
+    sp.add_argument("paths", nargs="+", metavar="PATH", help="files or folders")
+    sp.add_argument("--json", action="store_true", help="print a JSON list, one object per file")
+    sp.add_argument("--kind", choices=sorted(KIND_NAMES), help="override the detected kind")
+    sp.add_argument("--format", choices=FILE_FORMATS, help="override the detected format")
+    sp.set_defaults(func="inspect")
+    sc = _command(sub, only, "card", help="run every fitter and write the material card")
+    sc.add_argument("paths", nargs="+", metavar="PATH", help="files or folders")
+    sc.add_argument("-o", "--output", required=True, metavar="CARD", help="card file to write")
+    sc.add_argument("--prony-temperature", metavar="CELSIUS",
+                    help="temperature at which the Prony series is exact (default: T_ref of "
+                    "tau_m)")
+    sc.add_argument("--E-inf", type=float, default=0.0, metavar="PA",
+                    help="long-term modulus added to the Prony series (default 0)")
+    sc.add_argument("--json", action="store_true", help="print the card instead of the report")
+    sc.add_argument("--plot", metavar="DIR", help="write the fit figures into DIR")
+    sc.add_argument("--kind", action="append", metavar="[PATH=]KIND", help=_KIND_HELP)
+    sc.add_argument("--hold-start", action="append", metavar="[PATH=]SECONDS",
+                    help=_HOLD_HELP)
+    sc.set_defaults(func="card")
+    for verb, kinds in FIT_KINDS.items():
+        what = " and ".join(k.replace("_", " ") for k in kinds)
+        sf = _command(sub, only, verb, help=f"fit {what} files; prints a report, or a card "
+                      "fragment with --json")
+        sf.add_argument("paths", nargs="+", metavar="PATH", help="files or folders")
+        sf.add_argument("--json", action="store_true", help="print a card fragment")
+        sf.add_argument("--plot", metavar="DIR", help="write the fit figures into DIR")
+        sf.add_argument("--kind", action="append", metavar="[PATH=]KIND", help=_KIND_HELP)
+        if verb == "fit-tga":
+            sf.add_argument("--hold-start", action="append", metavar="[PATH=]SECONDS",
+                            help=_HOLD_HELP)
+            sf.add_argument("--window", default="3600", metavar="SECONDS|all",
+                            help="fit the first SECONDS of each hold (default 3600, the "
+                            "paper's first hour) or 'all'")
+        sf.set_defaults(func="fit")
+    sv = _command(sub, only, "validate-card", help="check a material card against its schema")
+    sv.add_argument("card", metavar="CARD")
+    sv.set_defaults(func="validate")
+    se = _command(sub, only, "export-prony", help="write the card's Prony series for an FE code")
+    se.add_argument("card", metavar="CARD")
+    se.add_argument("--format", required=True, choices=EXPORT_FORMATS)
+    se.add_argument("--temperature", metavar="CELSIUS",
+                    help="temperature at which to evaluate the series (default: the card's)")
+    se.add_argument("-o", "--output", metavar="FILE", help="file to write (default: stdout)")
+    se.add_argument("--E-inf", type=float, metavar="PA",
+                    help="long-term modulus for FE codes that need one (the paper's small E_3); "
+                    "its effect on the 85 %% healing time is measured and stated")
+    se.set_defaults(func="export")
+    sh = _command(sub, only, "heal", help="predict how fast a surface pore heals")
+    mat = sh.add_argument_group(
+        "material (every viscosity here is the shear viscosity mu, not the uniaxial eta_m of "
+        "the card, which is 3 mu)")
+    mat.add_argument("--card", help="material card: gamma, and mu(T) = (E_s tau_1 + E_r tau_m)/3 "
+                     "from its E_s, E_r, tau_s and tau_m")
+    mat.add_argument("--gamma", type=float, help="surface tension, N/m")
+    mat.add_argument("--eta0", type=float,
+                     help="shear-viscosity prefactor, Pa s (mu = eta0 e^(Q/RT))")
+    mat.add_argument("--Q", type=float, help="activation energy of the viscosity, J/mol")
+    mat.add_argument("--gamma-over-eta", type=float, metavar="M_PER_S",
+                     help="gamma/mu with mu the shear viscosity, m/s (with --Q: the prefactor "
+                     "gamma/mu0, e.g. the paper's wet film 7.9e21)")
+    geo = sh.add_argument_group("geometry (every length needs its unit: 2.5um, 25um, 91.6um3)")
+    geo.add_argument("--a0", help="pore half-width, e.g. 2.5um")
+    geo.add_argument("--b0", help="pore depth, e.g. 7um")
+    geo.add_argument("--H0", help="film thickness, e.g. 25um")
+    geo.add_argument("--volume", help="pore volume, e.g. 91.6um3")
+    geo.add_argument("--aspect", type=float, help="a0/b0")
+    geo.add_argument("--base", choices=BASES, default="free-slip")
+    sh.add_argument("--temperature", help="°C: one value, a list '37,45', or start:stop:step")
+    sh.add_argument("--history", metavar="FILE",
+                    help="CSV 'time [s],temperature [°C]' of breakpoints (piecewise linear)")
+    sh.add_argument("--extrapolate", action="store_true",
+                    help="compute temperatures outside the material's plausible range (its "
+                    "fitted range widened by 20 K)")
+    sh.add_argument("--level", default="auto", choices=HEALING_LEVELS)
+    sh.add_argument("--datum", default="initial", choices=DATUMS,
+                    help="depth measured from the initial free surface (default, the closest "
+                    "to an unbounded film) or from the surface at the wall S0 (nonlinear)")
+    sh.add_argument("--healed", default="0.85", help="healing fractions (default 0.85)")
+    sh.add_argument("--rtol", type=float, default=0.01,
+                    help="relative error wanted in the healing times (default 0.01): "
+                         "--level auto picks the cheapest level that meets it")
+    sh.add_argument("--time-budget", type=float, default=600.0, metavar="SECONDS",
+                    help="stop a nonlinear run that takes longer (default 600 s)")
+    sh.add_argument("--profile-times", metavar="T1,T2",
+                    help="times in s at which to output the surface profile (JSON, --plot)")
+    sh.add_argument("--json", action="store_true", help="print JSON, one object per history")
+    sh.add_argument("--plot", metavar="FILE", help="write the healing curves to FILE (PNG)")
+    sh.set_defaults(func="heal")
+    ss = _command(sub, only, "synth", help="write a synthetic dataset of instrument files")
+    ss.add_argument("outdir", help="folder to write into (created if missing)")
+    ss.add_argument("--seed", type=int, default=None,
+                    help="random seed (default: the seed of the shipped data/plga-dry)")
+    ss.add_argument("--thin-after", type=float, default=None, metavar="SECONDS",
+                    help="keep every 0.01 s relaxation sample up to SECONDS, then about 200 per "
+                    "decade (default: keep all, as the paper's RSA3 recorded them)")
+    ss.set_defaults(func="synth")
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the CLI; returns the exit code (0 ok, 1 data or fit error, 2 usage error)."""
+    import warnings
+
+    def _one_line(message, category, filename, lineno, file=None, line=None):
+        sys.stderr.write(f"plgafit: warning: {' '.join(str(message).split())}\n")
+
+    shown, warnings.showwarning = warnings.showwarning, _one_line
+    command = "plgafit"
+    try:
+        argv = list(sys.argv[1:] if argv is None else argv)
+        chosen = next((a for a in argv if not a.startswith("-")), None)
+        parser = build_parser(only=chosen or "")
+        args = parser.parse_args(argv)
+        command = args.command or command
+        import logging
+
+        logging.basicConfig(
+            level=logging.WARNING - 10 * min(args.verbose, 2),
+            format="%(levelname)s %(name)s: %(message)s", stream=sys.stderr,
+        )
+        if args.command is None:
+            parser.print_help(sys.stderr)
+            return 2
+        from plgafit.atomic import protect_inputs
+        from plgafit.cli import commands
+
+        with protect_inputs(_inputs(args)):
+            return getattr(commands, f"cmd_{args.func}")(args)
+    except PlgafitError as exc:
+        sys.stderr.write(f"plgafit: error: {' '.join(str(exc).split())}\n")
+        return exc.exit_code
+    except BrokenPipeError:
+        return 0
+    except OSError as exc:
+        where = f"{exc.filename}: " if exc.filename else ""
+        sys.stderr.write(f"plgafit: error: {where}{exc.strerror or exc}\n")
+        return 1
+    except KeyboardInterrupt:
+        sys.stderr.write("plgafit: interrupted\n")
+        return 130
+    except SystemExit:
+        raise
+    except BaseException as exc:  # a native reader's panic derives from BaseException
+        # Not a user error: a defect. One line, no traceback; every output is written
+        # atomically at the end of a command, so nothing was written.
+        text = " ".join(str(exc).split())[:300]
+        sys.stderr.write(f"plgafit: internal error in '{command}': {type(exc).__name__}: "
+                         f"{text} (nothing was written; please report this)\n")
+        import logging
+
+        logging.getLogger("plgafit").debug("internal error", exc_info=True)
+        return 3
+    finally:
+        warnings.showwarning = shown
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,30 @@
+"""The names the layers share, in a module that imports nothing.
+
+The CLI builds its parser (``plgafit --help``) from these without importing the loaders, the
+fitters or numpy; each layer takes its list from here and a test checks that every registry
+(:data:`plgafit.types.KINDS`, :data:`plgafit.export.FORMATS`, ...) holds exactly these names.
+"""
+
+from __future__ import annotations
+
+__all__ = ["BASES", "DATUMS", "EXPORT_FORMATS", "FILE_FORMATS", "HEALING_LEVELS", "KIND_NAMES"]
+
+#: The five measurement kinds (:data:`plgafit.types.KINDS`).
+KIND_NAMES = ("stress_relaxation", "dma_temperature_sweep", "dma_frequency_sweep",
+              "contact_angle", "tga_isothermal")
+
+#: File formats the loaders read (:mod:`plgafit.io`).
+FILE_FORMATS = ("trios_lims", "trios_text", "trios_csv", "trios_json", "trios_excel", "eplexor",
+                "ta_universal", "netzsch", "plgafit_tidy", "table")
+
+#: Prony-series export formats (:data:`plgafit.export.FORMATS`).
+EXPORT_FORMATS = ("abaqus", "ansys", "lsdyna", "csv", "json")
+
+#: Healing levels (:func:`plgafit.healing.heal`).
+HEALING_LEVELS = ("auto", "sphere", "linear", "nonlinear", "table")
+
+#: Depth datums of the bounded healing levels (:mod:`plgafit.healing`).
+DATUMS = ("initial", "wall")
+
+#: Film-substrate conditions of the healing levels.
+BASES = ("free-slip", "no-slip")
