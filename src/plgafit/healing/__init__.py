@@ -168,6 +168,8 @@ def choose_level(geometry: PoreGeometry, level: str, rtol: float = 0.01,
         raise UsageError(f"unknown level {level!r}; expected one of {', '.join(LEVELS)}")
     if datum not in DATUMS:
         raise UsageError(f"unknown datum {datum!r}; expected one of {', '.join(DATUMS)}")
+    if not (0 < rtol < 1):
+        raise UsageError(f"the tolerance is a relative error in (0, 1), not {rtol!r}")
     if datum == "wall":
         if level in ("linear", "table", "sphere"):
             raise UsageError(f"datum='wall' is the nonlinear level's; the {level} level has "
@@ -177,9 +179,8 @@ def choose_level(geometry: PoreGeometry, level: str, rtol: float = 0.01,
             if geometry.base != "free-slip":
                 raise UsageError("datum='wall' needs the nonlinear level, which has a "
                                  "free-slip base only")
+            _check_nonlinear_rtol(rtol)
             return "nonlinear", "depth from the surface at the wall: the nonlinear level"
-    if not (0 < rtol < 1):
-        raise UsageError(f"the tolerance is a relative error in (0, 1), not {rtol!r}")
     if level != "auto":
         if level == "nonlinear" and geometry.base != "free-slip":
             raise UsageError("the nonlinear level has a free-slip substrate only; "
@@ -281,6 +282,7 @@ def heal(geometry: PoreGeometry, law: FlowLaw, history: TemperatureHistory, *,
         if level != "auto":
             raise UsageError(f"the {chosen} level has no surface profiles; use level="
                              "'nonlinear' (or 'linear' for a shallow pore)")
+        _check_nonlinear_rtol(rtol)
         chosen, reason = "nonlinear", reason + "; surface profiles asked: the nonlinear level"
     shapes: dict[float, tuple[np.ndarray, np.ndarray]] = {}
     if chosen == "sphere":
