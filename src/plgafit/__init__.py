@@ -1,6 +1,6 @@
 """plgafit: from raw polymer-characterization files to a fitted PLGA material card.
 
-The pipeline, one subpackage per stage (see ``../shared/STYLE.md``)::
+The pipeline, one subpackage per stage (see ``docs/CONTRIBUTING.md``)::
 
     io        instrument files -> Measurement (SI inside)
     models    pure physics: Arrhenius, SLS + dashpot (paper Eq. 13), Berthelot, solvent escape

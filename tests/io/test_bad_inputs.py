@@ -1,5 +1,5 @@
 """Bad inputs for :func:`plgafit.io.load`, one test (or parametrized group) per row of
-/work/shared/BAD_INPUTS.md F1-F12 and V1-V8 that applies to a loader.
+docs/BAD_INPUTS.md F1-F12 and V1-V8 that applies to a loader.
 
 Every input is written by the test into ``tmp_path`` (see ``conftest.InputDir``). An error test
 checks the exception class, the file name and the exact 1-based line (counting comment and header

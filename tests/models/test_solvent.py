@@ -9,7 +9,7 @@ from plgafit.constants import ZERO_CELSIUS
 from plgafit.models.solvent import solvent_loss, solvent_rate
 
 # NIST StRD Misra1a and BoxBOD (public domain): the model y = b1 (1 − exp(−b2 x)) is Eq. 14.
-# Data and certified values as printed by NIST (shared/nist-strd/Misra1a.json, BoxBOD.json).
+# Data and certified values as printed by NIST (tests/data/nist-strd/Misra1a.json, BoxBOD.json).
 MISRA1A_X = [77.6, 114.9, 141.1, 190.8, 239.9, 289.0, 332.8, 378.4, 434.8, 477.3, 536.8, 593.1,
              689.1, 760.0]
 MISRA1A_Y = [10.07, 14.73, 17.94, 23.93, 29.61, 35.18, 40.02, 44.82, 50.76, 55.05, 61.01, 66.40,
@@ -29,7 +29,7 @@ def test_rss_at_certified_parameters(x, y, certified):
     b1, b2, rss = certified
     residual = np.asarray(y) - solvent_loss(np.asarray(x), b1, b2)
     # The parameters are printed to 11 digits, so the RSS at them is reproducible to about
-    # 10 digits (shared/nist-strd/README.md found 10-11); 1e-8 leaves margin.
+    # 10 digits (tests/data/nist-strd/README.md: 10-11); 1e-8 leaves margin.
     assert float(residual @ residual) == pytest.approx(rss, rel=1e-8)
 
 

@@ -30,7 +30,7 @@ Conventions shared by every format
 
 References
 ----------
-Paper Eq. 13 and Fig. 8b; PHYSICS.md §1; STYLE.md (layers: export may import models, units,
+Paper Eq. 13 and Fig. 8b; PHYSICS.md §1; CONTRIBUTING.md (layers: export may import models, units,
 constants, errors and types).
 """
 

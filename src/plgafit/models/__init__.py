@@ -15,7 +15,7 @@ solvent
 References
 ----------
 Huang, Mazzara, Schwendeman, Thouless, "Self-healing of pores in PLGA films"
-(``shared/paper/self-healing-of-pores-in-PLGA.md``); restated in ``shared/PHYSICS.md``.
+(the paper); restated for the code in ``docs/PHYSICS.md``.
 """
 
 from __future__ import annotations
