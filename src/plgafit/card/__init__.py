@@ -7,7 +7,7 @@ by the schema (SI, angles in degrees), and every fitted quantity is
 pointer of the offending value.
 
 This module is data only: it builds, validates, reads and writes cards. Evaluating the laws in a
-card (a Prony series at a temperature, η_m(T)) is the job of the layers above it.
+card (a Prony series at a temperature, μ(T)) is the job of the layers above it.
 """
 
 from __future__ import annotations

@@ -3,8 +3,8 @@
 The full free-boundary problem of PHYSICS.md §3 (paper §1.2.2, Fig. 2): incompressible Stokes
 flow of a Newtonian film on a free-slip substrate, inside a free-slip wall at r = S0 (the
 paper's outer boundary, S0 = 10 a0 by default), driven by the Young-Laplace traction
-γ(κ1 + κ2) on the free surface. Everything here is dimensionless, γ = η = 1: lengths are in
-units of ℓ = max(a0, b0), velocities in γ/η and time is the reduced time ξ = ∫ γ/η dt in
+γ(κ1 + κ2) on the free surface. Everything here is dimensionless, γ = μ = 1: lengths are in
+units of ℓ = max(a0, b0), velocities in γ/μ and time is the reduced time ξ = ∫ γ/μ dt in
 units of ℓ.
 
 Formulation
@@ -500,7 +500,7 @@ def _remesh(surf: _Surface, H: float, res: Resolution, s_rim: float, force: bool
 class FilmRun:
     """The healing of one pore, in the units of the lengths given to :func:`simulate`.
 
-    ``xi`` are the reduced times ξ = ∫ γ/η dt of the accepted steps and ``depth`` the depth
+    ``xi`` are the reduced times ξ = ∫ γ/μ dt of the accepted steps and ``depth`` the depth
     over b0 there, measured on the axis from the ``datum`` (module docstring); ``events``
     holds the ξ at
     which each requested fraction is reached and ``profiles`` the surfaces (r, z) at the

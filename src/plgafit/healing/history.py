@@ -314,7 +314,7 @@ class TemperatureHistory:
         return np.interp(np.asarray(t, dtype=float), self.times, self.temperatures)
 
     def _segment_integrals(self, law: FlowLaw) -> np.ndarray:
-        """∫ γ/η dt over each breakpoint interval (see :func:`_partial`)."""
+        """∫ γ/μ dt over each breakpoint interval (see :func:`_partial`)."""
         t, T = self.times, self.temperatures
         return np.array([_partial(law, t[k], T[k], t[k + 1], T[k + 1], t[k + 1])
                          for k in range(len(t) - 1)])
@@ -326,7 +326,7 @@ class TemperatureHistory:
         return np.asarray(self.times), cum
 
     def xi(self, law: FlowLaw, t) -> np.ndarray:
-        """ξ(t) = ∫₀ᵗ γ/η dt, m."""
+        """ξ(t) = ∫₀ᵗ γ/μ dt, m."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         knots, cum = self._cumulative(law)
         out = np.empty_like(t)
@@ -364,10 +364,10 @@ class TemperatureHistory:
 
 
 def _partial(law: FlowLaw, a: float, Ta: float, b: float, Tb: float, t: float) -> float:
-    """∫_a^t γ/η dt on the linear segment from (a, Ta) to (b, Tb).
+    """∫_a^t γ/μ dt on the linear segment from (a, Ta) to (b, Tb).
 
     Ramps are cut into pieces of at most 1 K, each integrated by 16-point Gauss-Legendre: over
-    1 K, γ/η changes by a factor e^(Q/RT²) ≈ 1.3 at most, which 16 points integrate to rounding.
+    1 K, γ/μ changes by a factor e^(Q/RT²) ≈ 1.3 at most, which 16 points integrate to rounding.
     """
     if t <= a:
         return 0.0

@@ -11,7 +11,7 @@ problem separates into axisymmetric Hankel modes J0(kr). Each mode decays on its
 
 with the thickness factor F of :func:`growth_factor` (free-slip or no-slip base). Everything
 here is dimensionless: lengths are scaled by the pore half-width a0 (k a0, H/a0, r/a0) and time
-by the reduced time, τ = ξ/a0 = γ t/(η a0) for an isothermal hold (ξ = ∫ γ/η dt,
+by the reduced time, τ = ξ/a0 = γ t/(μ a0) for an isothermal hold (ξ = ∫ γ/μ dt,
 :mod:`plgafit.healing.history`). The depth ratio D(τ) = w(0, τ)/w(0, 0) is independent of b0:
 linear theory is exact only as b0/a0 → 0 (PHYSICS.md §3 explains why it is wrong for the
 paper's deep pores). Multiply τ by a0/V0^(1/3) for the paper's τ = t γ/(η V0^(1/3)) (Fig. 4a).

@@ -1,8 +1,8 @@
 """The ``table`` level: master curves of the nonlinear level, interpolated.
 
-Stokes flow is linear in γ/η and has no intrinsic length, so the healing of a half-ellipsoidal
+Stokes flow is linear in γ/μ and has no intrinsic length, so the healing of a half-ellipsoidal
 pore inside a free-slip wall at S0 = 10 a0 depends on the geometry only through a0/b0 and
-H0/b0, and on time only through τ = ξ/V0^(1/3) = t γ/(η V0^(1/3)) (paper Fig. 4a; ξ = ∫ γ/η dt).
+H0/b0, and on time only through τ = ξ/V0^(1/3) = t γ/(μ V0^(1/3)) (paper Fig. 4a; ξ = ∫ γ/μ dt).
 ``scripts/make_healing_table.py`` runs :func:`plgafit.healing.film.simulate` over a grid of
 a0/b0 and H0/b0 and stores, for each, τ at a fixed list of healing fractions f (the depth on
 the axis, from the initial free surface H0, has fallen to (1 − f) b0) in

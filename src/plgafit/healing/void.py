@@ -2,7 +2,7 @@
 
 The validation case of the ``nonlinear`` level (PHYSICS.md §3, issue 4): the free surface of
 a Newtonian fluid driven by surface tension, solved by an axisymmetric boundary-integral method
-(BIM) in dimensionless form: lengths in units of a0, stresses in γ/a0, velocities in γ/η and
+(BIM) in dimensionless form: lengths in units of a0, stresses in γ/a0, velocities in γ/μ and
 time as the reduced time ξ/a0 = γt/(η a0), for an internal void in an unbounded body, whose
 radius follows paper Eq. 7, da/dξ = −1/2 (:mod:`plgafit.healing.sphere`). It shares the
 formulation of the surface-pore solver (:mod:`plgafit.healing.film`) but not its code: its
@@ -184,7 +184,7 @@ def stokes_velocity(x: np.ndarray, sig: np.ndarray, center: float | None = None)
     Returns
     -------
     u : ndarray, shape (2, N)
-        (u_x, u_σ) in units of γ/η (μ = γ = 1).
+        (u_x, u_σ) in units of γ/μ (μ = γ = 1).
     geom : dict
         The output of :func:`curve_geometry`.
     """
@@ -277,7 +277,7 @@ def void_radius_history(xi_end: float, n_nodes: int = 32, *, aspect: float = 1.0
         Initial shape: a spheroid with axial semi-axis ``aspect`` times the equatorial one,
         scaled to the volume of the unit sphere (1 = the sphere of Eq. 7).
     cfl : float
-        Time step as a fraction of the smallest node spacing over the speed scale γ/η. Heun
+        Time step as a fraction of the smallest node spacing over the speed scale γ/μ. Heun
         (explicit second order) steps: HEALING_NUMERICS.md's explicit-capillary limit
         dt ∼ η h/γ applies, and cfl ≤ 0.5 is stable in the tests.
     a_min : float
