@@ -345,9 +345,9 @@ def build_sections(groups: dict[str, list], *, tga_window: float | None = 3600.0
         if left_out:
             # every temperature without a loss peak is named, in the card and as a warning
             card.setdefault("fits", {}).setdefault("skipped", {})["tau_s temperatures"] = [
-                f"{p['T'] - 273.15:g} °C: {p['reason']}" for p in left_out]
+                f"{p['T'] - ZERO_CELSIUS:g} °C: {p['reason']}" for p in left_out]
             warnings.warn("tau_s: no loss peak in range at " + ", ".join(
-                f"{p['T'] - 273.15:g}" for p in left_out) + " °C (left out of the Arrhenius "
+                f"{p['T'] - ZERO_CELSIUS:g}" for p in left_out) + " °C (left out of the Arrhenius "
                 "fit)", PlgafitWarning, stacklevel=2)
         arr = _arrhenius_or_skip(card, "tau_s", [p["T"] for p in found],
                                  [p["T_measured"] for p in found], [p["tau_s"] for p in found],
@@ -603,7 +603,7 @@ def card_report(card: dict, fits: dict | None = None) -> str:
             if start:
                 lines.append(f"[[Hold]] starts at {start['time_s']:.4g} s ({start['method']}; "
                              f"the set point is crossed at {start['setpoint_reached_s']:.4g} s),"
-                             f" {start['temperature_K'] - 273.15:.2f} °C; C1 is the loss "
+                             f" {start['temperature_K'] - ZERO_CELSIUS:.2f} °C; C1 is the loss "
                              "from there")
             if f.model == "stress_relaxation":
                 lines += ["[[Per temperature]]",
@@ -731,7 +731,7 @@ def long_term_modulus_effect(card: dict, series, fraction: float = 0.85) -> dict
     t0 = float(viscoelastic_healing_times(fraction, exact, gamma, g.a0, g.H0)[0])
     plateau = float(viscoelastic_plateau(series, gamma, g.a0, g.H0))
     where = (f"Fig. 9 pore a0 {g.a0 * 1e6:.3g} um, b0 {g.b0 * 1e6:.3g} um, H0 "
-             f"{g.H0 * 1e6:.3g} um, {series.temperature - 273.15:.2f} degC, small-slope "
+             f"{g.H0 * 1e6:.3g} um, {series.temperature - ZERO_CELSIUS:.2f} degC, small-slope "
              "viscoelastic level")
     if plateau >= 1.0 - fraction:
         t, rel = None, math.inf

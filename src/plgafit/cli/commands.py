@@ -369,14 +369,17 @@ def _flow_law(args):
 
 def _check_temperatures(law, temperatures, allow: bool) -> None:
     """Refuse temperatures outside the material's plausible range unless ``--extrapolate``."""
+    from plgafit.constants import ZERO_CELSIUS
+
     span = law.plausible_range()
     if span is None:
         return
     lo, hi = span
     bad = [T for T in temperatures if not lo <= T <= hi]
     if bad and not allow:
-        raise UsageError(f"temperature {bad[0] - 273.15:.6g} °C is outside the plausible range "
-                         f"{lo - 273.15:.4g}-{hi - 273.15:.4g} °C of this material "
+        raise UsageError(f"temperature {bad[0] - ZERO_CELSIUS:.6g} °C is outside the plausible "
+                         f"range {lo - ZERO_CELSIUS:.4g}-{hi - ZERO_CELSIUS:.4g} °C of this "
+                         "material "
                          f"({law.plausible_range_text()}); give the temperature in °C, or pass "
                          "--extrapolate to compute it anyway")
 

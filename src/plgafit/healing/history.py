@@ -107,15 +107,6 @@ class ShearViscosity:
         return ln_shear_viscosity(self.E_s if self.tau_s is not None else 0.0, self.E_r,
                                   ln_s, ln_tau(T, *self.tau_m))
 
-    def sls_share(self, T) -> np.ndarray:
-        """E_s τ_1/(E_s τ_1 + E_r τ_m): the part of μ carried by the SLS arm."""
-        if self.tau_s is None:
-            return np.zeros_like(np.asarray(T, dtype=float))
-        T = _check_T(T)
-        full = self.ln(T)
-        no_arm = ln_shear_viscosity(0.0, self.E_r, 0.0, ln_tau(T, *self.tau_m))
-        return -np.expm1(no_arm - full)
-
     def describe(self) -> str:
         """What this viscosity is, for outputs."""
         arm = ("E_s tau_1 + E_r tau_m" if self.tau_s is not None

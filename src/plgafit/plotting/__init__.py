@@ -15,7 +15,7 @@ from plgafit.constants import ZERO_CELSIUS, R
 
 __all__ = ["figure_png", "fit_figures", "healing_figure_png", "plot_arrhenius",
            "plot_contact_angle", "plot_fit", "plot_loss_peaks", "plot_relaxation", "plot_solvent",
-           "plot_temperature_sweep", "save_fit_figures", "save_healing_figure"]
+           "plot_temperature_sweep", "save_fit_figures"]
 
 
 def figure_png(fig) -> bytes:
@@ -257,13 +257,6 @@ def _healing_figure(entries: list[dict]):
         axes[1].set_aspect("equal", adjustable="datalim")
         axes[1].legend(fontsize="x-small")
     return fig
-
-
-def save_healing_figure(entries: list[dict], path: str | Path) -> Path:
-    """Write :func:`healing_figure_png` to ``path`` (atomically)."""
-    from plgafit.atomic import write_bytes_atomic
-
-    return write_bytes_atomic(path, healing_figure_png(entries))
 
 
 def fit_figures(fits: dict) -> list[tuple[str, bytes]]:
