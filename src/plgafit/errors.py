@@ -12,6 +12,7 @@ __all__ = [
     "ConvergenceWarning",
     "ExtrapolationWarning",
     "FitError",
+    "HealingError",
     "LoaderError",
     "LoaderWarning",
     "OutputError",
@@ -116,6 +117,15 @@ class FitError(PlgafitError, ValueError):
     """A fit cannot be made: too few points, an unidentifiable model, invalid weights.
 
     The message says which data set (file and temperature where known) and why.
+    """
+
+
+class HealingError(PlgafitError, RuntimeError):
+    """A healing prediction cannot be completed as asked: the pore shape sharpens or necks past
+    what the integrator resolves, a work or time budget runs out, or a fraction is never reached.
+
+    The message says at which fraction or time and what to change (a blunter pore, a larger
+    budget, another level).
     """
 
 
