@@ -161,7 +161,7 @@ def shear_viscosity_entry(rel, E_m, arm=None) -> dict:
     from uncertainties import umath
 
     from plgafit.card import coverage_factor, quantity
-    from plgafit.constants import R
+    from plgafit.models.arrhenius import ln_tau
 
     u = rel.uvars
     T = float(rel.values["T_ref"])
@@ -172,7 +172,7 @@ def shear_viscosity_entry(rel, E_m, arm=None) -> dict:
     if arm is not None:
         E_s, fit_s, moduli = arm
         us = fit_s.uvars
-        ln_s = us["ln_at_T_ref"] + us["Q"] / R * (1.0 / T - 1.0 / fit_s.values["T_ref"])
+        ln_s = ln_tau(T, us["Q"], us["ln_at_T_ref"], fit_s.values["T_ref"])
         inner = E_m + E_s / (1.0 + umath.exp(ln_m - ln_s))  # τ_1/τ_m = σ(ln τ_s − ln τ_m)
         sources += [(list(us.values()), fit_s.statistics.get("nfree") or None), *(
             ([m], d) for m, d in moduli)]
@@ -497,15 +497,11 @@ def _prony_section(card: dict, T: float | None, E_inf: float) -> dict | None:
 
 
 def card_arrhenius(group: dict, T: float) -> float:
-    """Evaluate a card's Arrhenius group at T (K), in log space."""
-    import math
+    """Evaluate a card's Arrhenius group at T (K), in log space (paper Eq. 2)."""
+    from plgafit.card import arrhenius_parameters
+    from plgafit.models.arrhenius import ln_tau
 
-    from plgafit.constants import R
-
-    sign = group.get("sign", 1)
-    ln = math.log(group["at_T_ref"]["value"]) + sign * group["Q"]["value"] / R * (
-        1.0 / T - 1.0 / group["T_ref"]["value"])
-    return math.exp(ln)
+    return math.exp(ln_tau(T, *arrhenius_parameters(group)))
 
 
 #: How the human report shows each card path: (label, SI→display factor, display unit).

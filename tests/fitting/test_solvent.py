@@ -32,11 +32,10 @@ from plgafit.fitting.solvent import (
     fit_solvent_escape,
     fit_tga,
     guess_start,
-    solvent_jacobian,
-    solvent_model,
     trust_check,
 )
 from plgafit.io import load
+from plgafit.models.solvent import solvent_loss, solvent_loss_jacobian
 
 #: One fixed seed per hold temperature; the tests are deterministic.
 HOLDS = {50.0: 11, 55.0: 12, 65.0: 13}
@@ -231,7 +230,7 @@ def test_plain_arrays_two_parameter_fit():
     # the 2-parameter Eq. 14 recovers the truth within 3 stderr (as above).
     rng = np.random.default_rng(5)
     t = np.arange(0.0, 3600.0 + 1, 6.0)
-    y = solvent_model(t, 0.017, 5e-4) + rng.normal(0.0, NOISE, t.size)
+    y = solvent_loss(t, 0.017, 5e-4) + rng.normal(0.0, NOISE, t.size)
     res = fit_solvent_escape(t, y, name="plain")
     assert res.success and res.flags == ()
     assert res.names == ("C1", "A")
@@ -253,7 +252,7 @@ def test_exact_fit():
     # N8: noise-free data: "exact fit", stderr zero to rounding, no NaN, and the correlated
     # variables still build (no 0/0).
     t = np.linspace(0.0, 3600.0, 61)
-    res = fit_solvent_escape(t, solvent_model(t, 0.017, 5e-4))
+    res = fit_solvent_escape(t, solvent_loss(t, 0.017, 5e-4))
     assert res.success
     assert "exact fit" in res.flags
     assert "parameter not significant" not in res.flags
@@ -294,7 +293,7 @@ def test_identical_times_are_not_identifiable():
 def test_bad_scalar_sigma(sigma):
     t = np.linspace(0.0, 3600.0, 61)
     with pytest.raises(FitError, match="sigma must be finite and > 0"):
-        fit_solvent_escape(t, solvent_model(t, 0.017, 5e-4), sigma=sigma)
+        fit_solvent_escape(t, solvent_loss(t, 0.017, 5e-4), sigma=sigma)
 
 
 def test_bad_sigma_in_an_array_names_the_index():
@@ -302,7 +301,7 @@ def test_bad_sigma_in_an_array_names_the_index():
     sigma = np.full(t.size, 5e-5)
     sigma[7] = 0.0
     with pytest.raises(FitError, match=r"found 0\.0 at index 7 \(1 invalid value\(s\)\)"):
-        fit_solvent_escape(t, solvent_model(t, 0.017, 5e-4), sigma=sigma)
+        fit_solvent_escape(t, solvent_loss(t, 0.017, 5e-4), sigma=sigma)
 
 
 @pytest.mark.parametrize(
@@ -324,7 +323,7 @@ def test_bad_arrays(t, loss, match):
 def test_bad_start(start):
     t = np.linspace(0.0, 3600.0, 61)
     with pytest.raises(FitError, match="start"):
-        fit_solvent_escape(t, solvent_model(t, 0.017, 5e-4), start=start)
+        fit_solvent_escape(t, solvent_loss(t, 0.017, 5e-4), start=start)
 
 
 # ---- overflow / underflow (V3) and refusals (N2, N10) ---------------------------------------
@@ -334,10 +333,10 @@ def test_model_never_overflows():
     # exp(−A t) with A t = −1e6 (a negative trial rate) or 1e6: finite, no warning (the pytest
     # configuration turns warnings into errors).
     t = np.array([0.0, 1e3, 1e6])
-    assert np.all(np.isfinite(solvent_model(t, 0.017, -1.0)))
-    assert np.all(np.isfinite(solvent_jacobian(t, 0.017, -1.0)))
-    assert solvent_model(t, 0.017, 1.0)[-1] == 0.017
-    assert solvent_jacobian(t, 0.017, 1.0)[-1, 1] == 0.0  # underflowed, exactly 0
+    assert np.all(np.isfinite(solvent_loss(t, 0.017, -1.0)))
+    assert np.all(np.isfinite(solvent_loss_jacobian(t, 0.017, -1.0)))
+    assert solvent_loss(t, 0.017, 1.0)[-1] == 0.017
+    assert solvent_loss_jacobian(t, 0.017, 1.0)[-1, 1] == 0.0  # underflowed, exactly 0
 
 
 def _assert_refused(res: FitResult):
@@ -356,7 +355,7 @@ def test_escape_faster_than_sampling_is_refused():
     # to 0 at every t > 0, A has no effect at all → refused, never a NaN "success".
     t = np.linspace(0.0, 3600.0, 61)
     with pytest.warns(ConvergenceWarning, match="A has no effect"):
-        res = fit_solvent_escape(t, solvent_model(t, 0.017, 1e3))
+        res = fit_solvent_escape(t, solvent_loss(t, 0.017, 1e3))
     _assert_refused(res)
     assert res.details["no_effect"] == ["A"]
 
@@ -366,7 +365,7 @@ def test_start_with_underflowing_exponential_is_refused():
     # A; the result is refused and A flagged "at start" (N10).
     rng = np.random.default_rng(2)
     t = np.linspace(0.0, 3600.0, 61)
-    y = solvent_model(t, 0.017, 5e-4) + rng.normal(0.0, NOISE, t.size)
+    y = solvent_loss(t, 0.017, 5e-4) + rng.normal(0.0, NOISE, t.size)
     with pytest.warns(ConvergenceWarning):
         res = fit_solvent_escape(t, y, start={"C1": 0.017, "A": 1e6})
     _assert_refused(res)
@@ -402,7 +401,7 @@ def test_rate_barely_separable_is_not_significant():
 
 def test_trust_check_flags_at_start_and_non_finite():
     t = np.linspace(0.0, 3600.0, 61)
-    J = solvent_jacobian(t, 0.017, 5e-4)
+    J = solvent_loss_jacobian(t, 0.017, 5e-4)
     ok = trust_check(J, {"C1": 0.017, "A": 5e-4}, start={"C1": 0.01, "A": 5e-4})
     assert ok.trustworthy and ok.flags == ("at start",)
     bad = trust_check(J, [0.017, 5e-4], residual=np.r_[np.nan, np.zeros(60)])
@@ -439,7 +438,7 @@ def test_automatic_start_is_robust(t_max):
     # which does not reach the plateau; ≤ 1 % on 8 h), and the fit from it succeeds.
     rng = np.random.default_rng(4)
     t = np.arange(0.0, t_max + 1.0, 6.0)
-    y = solvent_model(t, 0.017, 3.7e-4) + rng.normal(0.0, 10 * NOISE, t.size)
+    y = solvent_loss(t, 0.017, 3.7e-4) + rng.normal(0.0, 10 * NOISE, t.size)
     y[50] += 0.05
     g = guess_start(t, y)
     assert g["C1"] == pytest.approx(0.017, rel=0.2)

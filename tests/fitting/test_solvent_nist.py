@@ -24,9 +24,9 @@ from scipy.optimize import least_squares, leastsq
 from plgafit.fitting.solvent import (
     fit_solvent_escape,
     guess_start,
-    solvent_jacobian,
     trust_check,
 )
+from plgafit.models.solvent import solvent_loss_jacobian
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "nist-strd"
 ACCEPT = 6.0  # BAD_INPUTS.md N1: at least 6 significant digits
@@ -135,7 +135,7 @@ def test_boxbod_start1_lm_is_refused():
                           method="lm")
     assert r.success  # the trap: the solver itself is satisfied
     assert 2 * r.cost > 5 * rss_min  # ... at a point far from the minimum (8.37 × measured)
-    for J in (r.jac, solvent_jacobian(x, *r.x)):  # its own FD Jacobian, or the analytic one
+    for J in (r.jac, solvent_loss_jacobian(x, *r.x)):  # its own FD Jacobian, or the analytic one
         check = trust_check(J, r.x, residual=r.fun, names=("b1", "b2"),
                             converged=bool(r.success))
         assert not check.trustworthy
@@ -152,7 +152,7 @@ def test_boxbod_start1_leastsq_is_refused():
         p, _cov, info, _msg, ier = leastsq(_naive_residual, d["start_values"]["start1"],
                                            args=(x, y), full_output=True)
     assert ier in (1, 2, 3, 4)
-    check = trust_check(solvent_jacobian(x, *p), {"C1": p[0], "A": p[1]},
+    check = trust_check(solvent_loss_jacobian(x, *p), {"C1": p[0], "A": p[1]},
                         residual=info["fvec"], converged=True)
     assert not check.trustworthy
     assert check.no_effect == ("A",)
@@ -170,7 +170,7 @@ def test_boxbod_start1_lmfit_leastsq_is_refused():
         out = lmfit.minimize(lambda p: _naive_residual([p["b1"].value, p["b2"].value], x, y),
                              pars, method="leastsq")
     assert out.success
-    J = solvent_jacobian(x, out.params["b1"].value, out.params["b2"].value)
+    J = solvent_loss_jacobian(x, out.params["b1"].value, out.params["b2"].value)
     check = trust_check(J, out.params, residual=out.residual)
     assert not check.trustworthy
     assert check.no_effect == ("b2",)
@@ -182,7 +182,7 @@ def test_trust_check_accepts_the_certified_solution():
     d = _load("BoxBOD")
     x, _ = _xy(d)
     b = [d["certified"]["parameters"][k]["value"] for k in ("b1", "b2")]
-    check = trust_check(solvent_jacobian(x, *b), b)
+    check = trust_check(solvent_loss_jacobian(x, *b), b)
     assert check.trustworthy
     assert check.flags == ()
     assert check.condition_number < 100

@@ -8,7 +8,12 @@ import numpy as np
 import pytest
 
 from plgafit.constants import GAMMA_WATER
-from plgafit.models.surface_tension import berthelot_gamma, berthelot_theta
+from plgafit.models.surface_tension import (
+    berthelot_gamma,
+    berthelot_slope,
+    berthelot_theta,
+    owrk_roots,
+)
 
 
 def test_dry_plga_surface_tension_is_31_3_mN_per_m():
@@ -47,3 +52,27 @@ def test_inverse_rejects_impossible_tension():
         berthelot_theta(0.1)
     with pytest.raises(ValueError, match="gamma_w"):
         berthelot_theta(-1e-3)
+
+
+def test_berthelot_slope_is_the_derivative_of_eq_10():
+    # Central difference of Eq. 10 itself over ±1e-4°: truncation ~1e-9 relative, rounding
+    # ~1e-16/1e-4 ≈ 1e-12; rel 1e-7 separates a right slope from a wrong factor (π/180, 2).
+    for theta in (5.0, 71.8, 120.0, 175.0):
+        h = 1e-4
+        numeric = (berthelot_gamma(theta + h) - berthelot_gamma(theta - h)) / (2 * h)
+        assert berthelot_slope(theta) == pytest.approx(numeric, rel=1e-7)
+
+
+def test_owrk_recovers_a_solid_from_the_angles_it_gives():
+    # Forward OWRK by hand: a solid with γ_s^d = 28, γ_s^p = 6 mN/m, probed by water
+    # (72.7/21.8/50.9) and diiodomethane (50.8/50.8/0) (Ström et al. 1987), gives two angles;
+    # the inverse must return the solid to rounding (a 2x2 solve, condition ~5: rel 1e-12).
+    gd, gp = 28e-3, 6e-3
+    liquids = [(72.70e-3, 21.8e-3, 50.9e-3), (50.8e-3, 50.8e-3, 0.0)]
+    theta = [math.degrees(math.acos(2 * (math.sqrt(gd * ld) + math.sqrt(gp * lp)) / gl - 1))
+             for gl, ld, lp in liquids]
+    gl, ld, lp = zip(*liquids, strict=True)
+    x = owrk_roots(theta, gl, ld, lp)
+    assert x**2 == pytest.approx([gd, gp], rel=1e-12)
+    # A purely dispersive liquid alone is Berthelot (Eq. 10): √γ_s^d = √γ_l (1 + cos θ)/2.
+    assert x[0] ** 2 == pytest.approx(berthelot_gamma(theta[1], 50.8e-3), rel=1e-12)

@@ -27,6 +27,7 @@ __all__ = [
     "SCHEMA_NAME",
     "SCHEMA_VERSION",
     "arrhenius_group",
+    "arrhenius_parameters",
     "card_text",
     "coverage_factor",
     "load_card",
@@ -113,6 +114,17 @@ def arrhenius_group(*, Q: float, Q_stderr: float | None, T_ref: float, at_T_ref:
     if flags:
         group["flags"] = list(flags)
     return group
+
+
+def arrhenius_parameters(group: dict) -> tuple[float, float, float]:
+    """The centred law of a card's Arrhenius group: (signed Q [J/mol], ln at_T_ref, T_ref [K]).
+
+    The inverse of :func:`arrhenius_group`: y(T) = exp(ln y_ref + (sign Q/R)(1/T − 1/T_ref)),
+    which :func:`plgafit.models.arrhenius.ln_tau` evaluates from these three numbers. The
+    sign is −1 for a rate (``solvent.rate``), which falls as 1/T grows.
+    """
+    return (group.get("sign", 1) * group["Q"]["value"], math.log(group["at_T_ref"]["value"]),
+            group["T_ref"]["value"])
 
 
 def new_card(inputs: list[dict], *, material: dict | None = None) -> dict:

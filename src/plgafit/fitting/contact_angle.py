@@ -25,7 +25,7 @@ import numpy as np
 from plgafit.constants import GAMMA_WATER
 from plgafit.errors import FitError
 from plgafit.fitting._result import FitResult
-from plgafit.models.surface_tension import berthelot_gamma
+from plgafit.models.surface_tension import berthelot_gamma, berthelot_slope, owrk_roots
 from plgafit.types import ContactAngle
 
 __all__ = ["PROBE_LIQUIDS", "fit_contact_angle", "fit_contact_angles"]
@@ -92,9 +92,7 @@ def fit_contact_angle(theta_deg, *, samples: Sequence[str] | None = None,
     se, dof = sd / math.sqrt(n), n - 1
     flags = ["suspect unit"] if np.all(theta <= math.pi) else []
     gamma = float(berthelot_gamma(mean, gamma_w))
-    # dγ/dθ = -γ_w (1 + cos θ) sin θ / 2, θ in rad; the stderr in degrees converts with π/180.
-    rad = math.radians(mean)
-    dgamma = -gamma_w * (1.0 + math.cos(rad)) * math.sin(rad) / 2.0 * math.pi / 180.0
+    dgamma = float(berthelot_slope(mean, gamma_w))
     per_sample = {}
     if samples is not None:
         labels = np.asarray(list(samples), dtype=object)
@@ -135,9 +133,11 @@ def fit_contact_angle(theta_deg, *, samples: Sequence[str] | None = None,
 
 
 def _gamma_u(theta, gamma_w):
-    from uncertainties import umath
+    """Eq. 10 of an :mod:`uncertainties` angle, with the analytic slope."""
+    from uncertainties import wrap
 
-    return gamma_w * (1.0 + umath.cos(umath.radians(theta))) ** 2 / 4.0
+    return wrap(lambda th: float(berthelot_gamma(th, gamma_w)),
+                [lambda th: float(berthelot_slope(th, gamma_w))])(theta)
 
 
 def fit_contact_angles(measurements: Sequence[ContactAngle], *,
@@ -185,13 +185,9 @@ def fit_contact_angles(measurements: Sequence[ContactAngle], *,
 
 
 def _owrk(theta_w: float, theta_p: float, probe: str) -> tuple[float, float]:
-    """Solve the two OWRK equations γ_l(1+cos θ)/2 = √(γ_s^d γ_l^d) + √(γ_s^p γ_l^p)."""
-    rows, rhs = [], []
-    for liquid, theta in (("water", theta_w), (probe, theta_p)):
-        gl, gd, gp = PROBE_LIQUIDS[liquid]
-        rows.append([math.sqrt(gd), math.sqrt(gp)])
-        rhs.append(gl * (1.0 + math.cos(math.radians(theta))) / 2.0)
-    x = np.linalg.solve(np.array(rows), np.array(rhs))
+    """γ_s^d and γ_s^p from water and a probe liquid (OWRK, :func:`owrk_roots`)."""
+    gl, gd, gp = zip(PROBE_LIQUIDS["water"], PROBE_LIQUIDS[probe], strict=True)
+    x = owrk_roots([theta_w, theta_p], gl, gd, gp)
     if np.any(x < 0):
         raise FitError(f"OWRK with water and {probe}: no real solution (√γ_s parts "
                        f"{x[0]:.3g}, {x[1]:.3g}); the two liquids' angles are inconsistent")

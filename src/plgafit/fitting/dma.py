@@ -32,6 +32,7 @@ import numpy as np
 
 from plgafit.errors import FitError
 from plgafit.fitting._result import FitResult, curve
+from plgafit.models.viscoelastic import ln_sls_loss, plga_complex_modulus
 from plgafit.types import DMAFrequencySweep, DMATemperatureSweep, FrequencySweepStep
 
 __all__ = ["fit_complex_modulus", "fit_loss_peak", "fit_temperature_sweep",
@@ -213,14 +214,10 @@ def fit_loss_peak(step: FrequencySweepStep) -> dict:
     xs, ly = x[sel], np.log(loss[sel])
 
     def resid(p):
-        ln_es, ln_tau = p
-        u = xs + ln_tau
-        return ln_es + u - np.logaddexp(0.0, 2.0 * u) - ly
+        return ln_sls_loss(xs, *p) - ly
 
     def jac(p):
-        u = xs + p[1]
-        d = 1.0 - 2.0 / (1.0 + np.exp(-2.0 * u))  # d/du [u - ln(1 + e^{2u})]
-        return np.column_stack([np.ones_like(xs), d])
+        return ln_sls_loss(xs, *p, jacobian=True)[1]
 
     p0 = np.array([math.log(2.0 * loss[k]), -x[k]])
     sol = least_squares(resid, p0, jac=jac, method="trf", x_scale="jac")
@@ -242,7 +239,7 @@ def fit_loss_peak(step: FrequencySweepStep) -> dict:
     tau = math.exp(ln_tau)
     omega_p = 1.0 / tau
     E_s = math.exp(ln_es)
-    fit_ln = ln_es + (xs + ln_tau) - np.logaddexp(0.0, 2.0 * (xs + ln_tau))
+    fit_ln = ln_sls_loss(xs, ln_es, ln_tau)
     return dict(base, in_range=True, tau_s=tau, ln_tau_s_stderr=se_ln_tau, omega_peak=omega_p,
                 curve=curve(xs, ly, fit_ln),
                 f_peak=omega_p / (2 * math.pi), E_s=E_s, ln_E_s_stderr=se_ln_es,
@@ -253,23 +250,6 @@ def loss_peaks(m: DMAFrequencySweep) -> list[dict]:
     """:func:`fit_loss_peak` for every temperature of a frequency-sweep file."""
     return [fit_loss_peak(s) for s in m.sweeps]
 
-
-
-def _complex_modulus_and_jacobian(w: np.ndarray, p: np.ndarray):
-    """E*(ω) of the SLS in series with a dashpot, and dE*/d(ln E_s, ln E_r, ln τ_s, ln τ_m).
-
-    E* = E_s g(ωτ_1) + E_r g(ωτ_m) with g(x) = ix/(1+ix) and τ_1 = (1/τ_s + 1/τ_m)⁻¹, the exact
-    two-term form of Eq. 13 (PHYSICS.md §1); dg/d ln x = ix/(1+ix)².
-    """
-    E_s, E_r, t_s, t_m = np.exp(p)
-    t_1 = 1.0 / (1.0 / t_s + 1.0 / t_m)
-    x1, xm = 1j * w * t_1, 1j * w * t_m
-    g1, gm = x1 / (1.0 + x1), xm / (1.0 + xm)
-    h1, hm = x1 / (1.0 + x1) ** 2, xm / (1.0 + xm) ** 2
-    E = E_s * g1 + E_r * gm
-    J = np.column_stack([E_s * g1, E_r * gm, E_s * h1 * t_1 / t_s,
-                         E_s * h1 * t_1 / t_m + E_r * hm])
-    return E, J
 
 
 def fit_complex_modulus(step: FrequencySweepStep, *, f_min: float | None = None,
@@ -319,11 +299,11 @@ def fit_complex_modulus(step: FrequencySweepStep, *, f_min: float | None = None,
     p0 = np.log([E_s0, E_r0, t_s0, 100.0 / w.min()])
 
     def resid(p):
-        E, _ = _complex_modulus_and_jacobian(w, p)
+        E = plga_complex_modulus(w, *np.exp(p))
         return np.concatenate([np.log(E.real), np.log(E.imag)]) - y
 
     def jac(p):
-        E, J = _complex_modulus_and_jacobian(w, p)
+        E, J = plga_complex_modulus(w, *np.exp(p), jacobian=True)
         return np.vstack([J.real / E.real[:, None], J.imag / E.imag[:, None]])
 
     # ln τ_m is bounded at 1e3/ω_min: beyond it the window holds no trace of the dashpot and
@@ -367,7 +347,7 @@ def fit_complex_modulus(step: FrequencySweepStep, *, f_min: float | None = None,
     # Likewise the SLS loss peak: outside the window τ_s rests on the tails alone.
     if not w.min() <= 1.0 / values["tau_s"] <= w.max():
         flags.append("no peak in range")
-    fit_E, _ = _complex_modulus_and_jacobian(w, sol.x)
+    fit_E = plga_complex_modulus(w, *np.exp(sol.x))
     x = np.log(w)
     return FitResult(
         model="sls_maxwell_complex_modulus",

@@ -46,6 +46,7 @@ import numpy as np
 from plgafit.constants import ZERO_CELSIUS, R
 from plgafit.errors import ConvergenceWarning, FitError
 from plgafit.fitting._result import FitResult, curve, json_safe
+from plgafit.models.solvent import solvent_loss, solvent_loss_jacobian
 
 __all__ = [
     "HOLD_TOLERANCE",
@@ -56,8 +57,6 @@ __all__ = [
     "fit_tga",
     "guess_start",
     "hold_start",
-    "solvent_jacobian",
-    "solvent_model",
     "trust_check",
 ]
 
@@ -66,11 +65,6 @@ logger = logging.getLogger(__name__)
 #: Fitted parameters of Eq. 14, in the order of the covariance.
 PARAMETERS = ("C1", "A")
 _UNITS = {"C1": "1", "A": "1/s", "offset": "1", "time_constant": "s"}
-
-#: exp(−x) is evaluated with x ≥ −_EXP_MAX: exp(700) ≈ 1e304 is finite, so neither the model
-#: nor its Jacobian can overflow to inf, whatever the trial parameters (BAD_INPUTS.md V3).
-#: Underflow (x > 745) gives an exact 0.0, which numpy does not warn about.
-_EXP_MAX = 700.0
 
 _EPS = float(np.finfo(float).eps)
 #: Singular-value cut-off of the trust check: beyond a condition number 1/sqrt(eps) ≈ 7e7,
@@ -89,58 +83,6 @@ _A_START_MAX = 1e150
 _NFEV_PER_PARAMETER = 200
 #: The residual-solvent plateau: the last 10 % of the hold.
 _PLATEAU_FRACTION = 0.10
-
-
-def _neg_exponent(A, t):
-    """−A·t, bounded above by _EXP_MAX so that exp() of it stays finite."""
-    return np.minimum(-np.multiply(A, t), _EXP_MAX)
-
-
-def solvent_model(t, C1, A):
-    """Eq. 14, w_loss(t) = C1 (1 − exp(−A t)), safe for any A·t.
-
-    Parameters
-    ----------
-    t : array_like
-        Time since the start of the hold, s.
-    C1 : float
-        Asymptotic loss fraction, 1.
-    A : float
-        Rate constant, 1/s.
-
-    Returns
-    -------
-    ndarray
-        The loss fraction; written as −C1·expm1(−A t) for full precision at A t ≪ 1, with the
-        exponent bounded so that no trial value overflows (BAD_INPUTS.md V3).
-
-    References
-    ----------
-    Paper Eq. 14; PHYSICS.md §2. Same as :func:`plgafit.models.solvent.solvent_loss` for
-    A t ≥ −700.
-    """
-    t = np.asarray(t, dtype=float)
-    return -C1 * np.expm1(_neg_exponent(A, t))
-
-
-def solvent_jacobian(t, C1, A):
-    """Analytic Jacobian of Eq. 14: columns ∂w/∂C1 = 1 − e^{−At}, ∂w/∂A = C1 t e^{−At}.
-
-    Parameters
-    ----------
-    t : array_like
-        Time since the start of the hold, s.
-    C1, A : float
-        Parameter values.
-
-    Returns
-    -------
-    ndarray, shape (n, 2)
-        Columns in the order of :data:`PARAMETERS`.
-    """
-    t = np.asarray(t, dtype=float)
-    z = _neg_exponent(A, t)
-    return np.column_stack([-np.expm1(z), C1 * t * np.exp(z)])
 
 
 @dataclass(frozen=True)
@@ -359,7 +301,7 @@ def guess_start(t, loss) -> dict[str, float]:
         candidates.append((float(np.max(np.abs(y))) or 1.0, 1.0 / span))
 
     def rss(c):
-        return float(np.sum((solvent_model(t, *c) - y) ** 2))
+        return float(np.sum((solvent_loss(t, *c) - y) ** 2))
 
     best = min(candidates, key=rss)
     return {"C1": best[0], "A": best[1]}
@@ -457,7 +399,8 @@ def fit_solvent_escape(
     Notes
     -----
     Solved by lmfit ``least_squares`` → scipy ``trf`` with ``x_scale='jac'``, the analytic
-    Jacobian (:func:`solvent_jacobian`) and tolerances 1e-15, with A ≥ 0 (a rate). The
+    Jacobian (:func:`~plgafit.models.solvent.solvent_loss_jacobian`) and tolerances 1e-15,
+    with A ≥ 0 (a rate). The
     covariance is (JᵀJ)⁻¹ · RSS/dof from the analytic, weighted Jacobian at the solution (not
     scaled when ``absolute_sigma``), computed by SVD; it is None, with flag
     ``"covariance undefined"``, when J is singular. Flags: the verdict of :func:`trust_check`
@@ -524,13 +467,13 @@ def fit_solvent_escape(
     w = None if sw is None else 1.0 / sw
 
     def residual(pars, tt, yy):
-        r = solvent_model(tt, pars["C1"].value, pars["A"].value) - yy
+        r = solvent_loss(tt, pars["C1"].value, pars["A"].value) - yy
         if offset:
             r = r + pars["offset"].value
         return r if w is None else r * w
 
     def jacobian(pars, tt, yy):
-        J = solvent_jacobian(tt, pars["C1"].value, pars["A"].value)
+        J = solvent_loss_jacobian(tt, pars["C1"].value, pars["A"].value)
         if offset:
             J = np.column_stack([J, np.ones(tt.size)])
         return J if w is None else J * w[:, None]
@@ -640,7 +583,7 @@ def fit_solvent_escape(
         "no_effect": list(check.no_effect),
         "versions": {"lmfit": lmfit.__version__, "scipy": scipy.__version__,
                      "numpy": np.__version__},
-        "curve": curve(tw, yw, solvent_model(tw, vals["C1"], A) + vals.get("offset", 0.0)),
+        "curve": curve(tw, yw, solvent_loss(tw, vals["C1"], A) + vals.get("offset", 0.0)),
     }
     return FitResult(
         model="solvent_escape",

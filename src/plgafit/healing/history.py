@@ -19,9 +19,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from plgafit.constants import ZERO_CELSIUS, R
+from plgafit.card import arrhenius_parameters
+from plgafit.constants import ZERO_CELSIUS
 from plgafit.errors import ExtrapolationWarning, UsageError
-from plgafit.models.arrhenius import ln_tau
+from plgafit.models.arrhenius import ln_tau, ln_tau_from_prefactor
 from plgafit.models.viscoelastic import ln_shear_viscosity
 
 __all__ = ["ArrheniusViscosity", "FlowLaw", "ShearViscosity", "TemperatureHistory"]
@@ -153,7 +154,7 @@ class FlowLaw:
             raise UsageError(f"eta0 must be a positive viscosity in Pa s, not {eta0!r}")
         T_ref = 300.0
         return cls(gamma=gamma, viscosity=ArrheniusViscosity(
-            ln_ref=math.log(eta0) + Q / (R * T_ref), Q=Q, T_ref=T_ref))
+            ln_ref=ln_tau_from_prefactor(T_ref, Q, math.log(eta0)), Q=Q, T_ref=T_ref))
 
     @classmethod
     def from_rate_prefactor(cls, gamma_over_eta0: float, Q: float) -> FlowLaw:
@@ -164,7 +165,8 @@ class FlowLaw:
         T_ref = 300.0
         # γ = 1 N/m as a scale: only the ratio enters the flow.
         return cls(gamma=1.0, viscosity=ArrheniusViscosity(
-            ln_ref=-math.log(gamma_over_eta0) + Q / (R * T_ref), Q=Q, T_ref=T_ref))
+            ln_ref=ln_tau_from_prefactor(T_ref, Q, -math.log(gamma_over_eta0)), Q=Q,
+            T_ref=T_ref))
 
     @classmethod
     def from_card(cls, card: dict) -> FlowLaw:
@@ -181,13 +183,10 @@ class FlowLaw:
             raise UsageError(f"the card lacks {exc.args[0]!r}: healing needs /surface/gamma, "
                              "/viscoelastic/E_r and /viscoelastic/tau_m") from None
 
-        def law(g):
-            return (g["Q"]["value"], math.log(g["at_T_ref"]["value"]), g["T_ref"]["value"])
-
         arm = "E_s" in v and "tau_s" in v
         return cls(gamma=gamma, viscosity=ShearViscosity(
-            E_s=v["E_s"]["value"] if arm else 0.0, E_r=E_r, tau_m=law(g_m),
-            tau_s=law(v["tau_s"]) if arm else None,
+            E_s=v["E_s"]["value"] if arm else 0.0, E_r=E_r, tau_m=arrhenius_parameters(g_m),
+            tau_s=arrhenius_parameters(v["tau_s"]) if arm else None,
             T_range=tuple(g_m.get("T_range") or ()) or None))
 
     @property

@@ -21,10 +21,12 @@ Huang, Mazzara, Schwendeman, Thouless, "Self-healing of pores in PLGA films"
 from __future__ import annotations
 
 from plgafit.models.arrhenius import ln_prefactor, ln_tau, tau
-from plgafit.models.solvent import solvent_loss, solvent_rate
+from plgafit.models.solvent import solvent_loss, solvent_loss_jacobian, solvent_rate
 from plgafit.models.surface_tension import berthelot_gamma, berthelot_theta
 from plgafit.models.viscoelastic import (
     ln_shear_viscosity,
+    ln_sls_loss,
+    plga_complex_modulus,
     plga_loss,
     plga_prony,
     plga_relaxation_modulus,
@@ -42,7 +44,9 @@ __all__ = [
     "berthelot_theta",
     "ln_prefactor",
     "ln_shear_viscosity",
+    "ln_sls_loss",
     "ln_tau",
+    "plga_complex_modulus",
     "plga_loss",
     "plga_prony",
     "plga_relaxation_modulus",
@@ -54,6 +58,7 @@ __all__ = [
     "sls_loss",
     "sls_storage",
     "solvent_loss",
+    "solvent_loss_jacobian",
     "solvent_rate",
     "tau",
 ]

@@ -11,7 +11,7 @@ import numpy as np
 
 from plgafit.constants import R
 
-__all__ = ["ln_prefactor", "ln_tau", "tau"]
+__all__ = ["ln_prefactor", "ln_tau", "ln_tau_from_prefactor", "tau"]
 
 
 def ln_tau(T, Q, ln_tau_ref, T_ref):
@@ -41,10 +41,33 @@ def ln_tau(T, Q, ln_tau_ref, T_ref):
 
     References
     ----------
-    Paper Eqs. 1-2; PHYSICS.md §1 "Arrhenius numerics".
+    Paper Eqs. 1-2; PHYSICS.md §1 "Arrhenius numerics". A scalar ``T`` is kept a Python
+    float, so that :mod:`uncertainties` variables may be passed as ``Q`` and ``ln_tau_ref``.
     """
-    T = np.asarray(T, dtype=float)
+    T = np.asarray(T, dtype=float) if np.ndim(T) else float(T)
     return ln_tau_ref + (Q / R) * (1.0 / T - 1.0 / T_ref)
+
+
+def ln_tau_from_prefactor(T, Q, ln_tau0):
+    """ln τ(T) = ln τ_0 + Q/(R T) of Eq. 2, from the (uncentred) prefactor.
+
+    Parameters
+    ----------
+    T : float or array_like
+        Absolute temperature, K.
+    Q : float
+        Activation energy, J/mol.
+    ln_tau0 : float
+        ln of the pre-exponential factor, τ_0 in s.
+
+    Returns
+    -------
+    float or ndarray
+        ln τ(T). Evaluated at a reference temperature it gives the centred form's ln τ_ref
+        (the inverse of :func:`ln_prefactor`).
+    """
+    T = np.asarray(T, dtype=float) if np.ndim(T) else float(T)
+    return ln_tau0 + Q / (R * T)
 
 
 def tau(T, Q, tau0):
@@ -74,8 +97,7 @@ def tau(T, Q, tau0):
     ----------
     Paper Eq. 2 (τ_m) and section 3.4.2 (τ_s = η_s/E_s); PHYSICS.md §1.
     """
-    T = np.asarray(T, dtype=float)
-    return np.exp(np.log(tau0) + Q / (R * T))
+    return np.exp(ln_tau_from_prefactor(T, Q, np.log(tau0)))
 
 
 def ln_prefactor(Q, ln_tau_ref, T_ref):

@@ -6,11 +6,21 @@ import numpy as np
 
 from plgafit.models.arrhenius import ln_tau
 
-__all__ = ["solvent_loss", "solvent_rate"]
+__all__ = ["EXP_MAX", "solvent_loss", "solvent_loss_jacobian", "solvent_rate"]
+
+
+#: Largest exponent −A·t that :func:`solvent_loss` lets through: exp(700) is finite in float64,
+#: so no trial value of a fitter (a negative rate, a huge time) overflows (BAD_INPUTS.md V3).
+EXP_MAX = 700.0
+
+
+def _neg_exponent(A, t):
+    """−A·t, bounded above by :data:`EXP_MAX` so that exp() of it stays finite."""
+    return np.minimum(-np.multiply(A, t), EXP_MAX)
 
 
 def solvent_loss(t, C1, A):
-    """Fractional weight loss w_loss(t) = C1 (1 − exp(−A t)).
+    """Fractional weight loss w_loss(t) = C1 (1 − exp(−A t)), safe for any A·t.
 
     Parameters
     ----------
@@ -29,15 +39,36 @@ def solvent_loss(t, C1, A):
     Notes
     -----
     Written as −C1 expm1(−A t), so that the early-time losses (A t ≪ 1) that the fit of the
-    first hour depends on keep full relative precision. The same model is NIST StRD Misra1a
-    and BoxBOD (PHYSICS.md §2).
+    first hour depends on keep full relative precision. The exponent is bounded at
+    :data:`EXP_MAX` (exact for A t ≥ −700), so a fitter's trial values never overflow. The same
+    model is NIST StRD Misra1a and BoxBOD (PHYSICS.md §2).
 
     References
     ----------
     Paper Eq. 14.
     """
     t = np.asarray(t, dtype=float)
-    return -C1 * np.expm1(-A * t)
+    return -C1 * np.expm1(_neg_exponent(A, t))
+
+
+def solvent_loss_jacobian(t, C1, A):
+    """Analytic Jacobian of Eq. 14: columns ∂w/∂C1 = 1 − e^{−At} and ∂w/∂A = C1 t e^{−At}.
+
+    Parameters
+    ----------
+    t : array_like
+        Time since the start of the hold, s.
+    C1, A : float
+        Parameter values (1 and 1/s).
+
+    Returns
+    -------
+    ndarray, shape (n, 2)
+        The columns for (C1, A), with the exponent bounded as in :func:`solvent_loss`.
+    """
+    t = np.asarray(t, dtype=float)
+    z = _neg_exponent(A, t)
+    return np.column_stack([-np.expm1(z), C1 * t * np.exp(z)])
 
 
 def solvent_rate(T, Q, A_ref, T_ref):

@@ -35,6 +35,8 @@ import numpy as np
 
 __all__ = [
     "ln_shear_viscosity",
+    "ln_sls_loss",
+    "plga_complex_modulus",
     "plga_loss",
     "plga_prony",
     "plga_relaxation_modulus",
@@ -186,6 +188,78 @@ def sls_loss(omega, E_s, tau_s):
     """
     x = np.asarray(omega, dtype=float) * tau_s
     return E_s * x / (1.0 + x * x)
+
+
+def ln_sls_loss(ln_omega, ln_E_s, ln_tau_s, *, jacobian: bool = False):
+    """ln E″(ω) of a standard linear solid, in log space, for fitting a loss peak.
+
+    Parameters
+    ----------
+    ln_omega : array_like
+        ln of the angular frequency, ω in rad/s.
+    ln_E_s : float
+        ln of the relaxing arm's modulus, E_s in Pa.
+    ln_tau_s : float
+        ln of its relaxation time, τ_s in s.
+    jacobian : bool
+        Also return the Jacobian with respect to (ln E_s, ln τ_s).
+
+    Returns
+    -------
+    ndarray or (ndarray, ndarray)
+        ln E″ = ln E_s + u − ln(1 + e^{2u}), u = ln ωτ_s (:func:`sls_loss` in log form,
+        finite for any u), and with ``jacobian`` the (n, 2) columns 1 and 1 − 2/(1 + e^{−2u}).
+
+    References
+    ----------
+    Paper Eq. 12b.
+    """
+    u = np.asarray(ln_omega, dtype=float) + ln_tau_s
+    value = ln_E_s + u - np.logaddexp(0.0, 2.0 * u)
+    if not jacobian:
+        return value
+    return value, np.column_stack([np.ones_like(u), 1.0 - 2.0 / (1.0 + np.exp(-2.0 * u))])
+
+
+def plga_complex_modulus(omega, E_s, E_r, tau_s, tau_m, *, jacobian: bool = False):
+    """Complex modulus E*(ω) = E′ + iE″ of the paper's material model (Eq. 13).
+
+    Parameters
+    ----------
+    omega : array_like
+        Angular frequency, rad/s, shape (n,).
+    E_s, E_r, tau_s, tau_m : float
+        Model parameters (see :func:`plga_prony`).
+    jacobian : bool
+        Also return dE*/d(ln E_s, ln E_r, ln τ_s, ln τ_m), for a fit in log parameters.
+
+    Returns
+    -------
+    ndarray or (ndarray, ndarray)
+        E*(ω), complex, Pa; with ``jacobian`` also the complex (n, 4) Jacobian.
+
+    Notes
+    -----
+    E* = E_s g(ωτ_1) + E_r g(ωτ_m) with g(x) = ix/(1 + ix), the two Prony terms of
+    :func:`plga_prony`; dg/d ln x = ix/(1 + ix)² and d ln τ_1/d ln τ_s = τ_1/τ_s,
+    d ln τ_1/d ln τ_m = τ_1/τ_m. Its real and imaginary parts are :func:`plga_storage` and
+    :func:`plga_loss`.
+
+    References
+    ----------
+    Paper Eqs. 12-13; PHYSICS.md §1 "Prony series".
+    """
+    (_, _), (t_1, _) = plga_prony(E_s, E_r, tau_s, tau_m)
+    w = np.asarray(omega, dtype=float)
+    x1, xm = 1j * w * t_1, 1j * w * tau_m
+    g1, gm = x1 / (1.0 + x1), xm / (1.0 + xm)
+    E = E_s * g1 + E_r * gm
+    if not jacobian:
+        return E
+    h1, hm = x1 / (1.0 + x1) ** 2, xm / (1.0 + xm) ** 2
+    J = np.column_stack([E_s * g1, E_r * gm, E_s * h1 * t_1 / tau_s,
+                         E_s * h1 * t_1 / tau_m + E_r * hm])
+    return E, J
 
 
 def plga_prony(E_s, E_r, tau_s, tau_m):

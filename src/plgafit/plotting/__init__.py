@@ -11,7 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from plgafit.constants import ZERO_CELSIUS, R
+from plgafit.constants import ZERO_CELSIUS
+from plgafit.models.arrhenius import ln_tau
 
 __all__ = ["figure_png", "fit_figures", "healing_figure_png", "plot_arrhenius",
            "plot_contact_angle", "plot_fit", "plot_loss_peaks", "plot_relaxation", "plot_solvent",
@@ -53,12 +54,12 @@ def plot_arrhenius(fit, *, title: str | None = None):
     x = 1e3 / T
     xs = np.linspace(x.min(), x.max(), 100)
     ax.plot(x, np.log(y), "o", label="data")
-    ax.plot(xs, ln_ref + sign * Q / R * (xs / 1e3 - 1.0 / T_ref), "-",
+    ax.plot(xs, ln_tau(1e3 / xs, sign * Q, ln_ref, T_ref), "-",
             label=f"Q = {Q / 1e3:.4g} kJ/mol")
     ax.set_ylabel(f"ln {fit.details.get('name', 'y')} [{fit.details.get('unit', '')}]")
     ax.legend()
     ax.set_title(title or f"Arrhenius: {fit.details.get('name', '')}")
-    rax.plot(x, np.log(y) - (ln_ref + sign * Q / R * (1.0 / T - 1.0 / T_ref)), "o")
+    rax.plot(x, np.log(y) - ln_tau(T, sign * Q, ln_ref, T_ref), "o")
     rax.set_xlabel("1000/T [1/K]")
     rax.set_ylabel("residual")
     return fig
