@@ -162,23 +162,23 @@ def shear_viscosity_entry(rel, E_m, arm=None) -> dict:
 
     from plgafit.card import coverage_factor, quantity
     from plgafit.models.arrhenius import ln_tau
+    from plgafit.models.viscoelastic import ln_shear_viscosity, viscous_weight
 
     u = rel.uvars
     T = float(rel.values["T_ref"])
     ln_m = u["ln_at_T_ref"]
     E_m, E_m_dof = E_m
     sources = [(list(u.values()), rel.statistics.get("nfree") or None), ([E_m], E_m_dof)]
-    inner, parts = E_m, ["E_r", "tau_m"]
+    E_s, ln_s, parts = 0.0, None, ["E_r", "tau_m"]
     if arm is not None:
         E_s, fit_s, moduli = arm
         us = fit_s.uvars
         ln_s = ln_tau(T, us["Q"], us["ln_at_T_ref"], fit_s.values["T_ref"])
-        inner = E_m + E_s / (1.0 + umath.exp(ln_m - ln_s))  # τ_1/τ_m = σ(ln τ_s − ln τ_m)
         sources += [(list(us.values()), fit_s.statistics.get("nfree") or None), *(
             ([m], d) for m, d in moduli)]
         parts = ["E_s", "E_r", "tau_s", "tau_m"]
-    ln_mu = ln_m - math.log(3.0) + umath.log(inner)
-    share = 1.0 - E_m.n / inner.n
+    ln_mu = ln_shear_viscosity(E_s, E_m, ln_s, ln_m, exp=umath.exp, log=umath.log)
+    share = 1.0 - E_m.n / viscous_weight(E_s, E_m, ln_s, ln_m, exp=umath.exp).n
     se = ln_mu.s if math.isfinite(ln_mu.s) else None
     dof = None
     if se is not None:

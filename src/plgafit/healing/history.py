@@ -104,9 +104,8 @@ class ShearViscosity:
     def ln(self, T) -> np.ndarray:
         """ln μ(T), μ in Pa s."""
         T = _check_T(T)
-        ln_s = 0.0 if self.tau_s is None else ln_tau(T, *self.tau_s)
-        return ln_shear_viscosity(self.E_s if self.tau_s is not None else 0.0, self.E_r,
-                                  ln_s, ln_tau(T, *self.tau_m))
+        ln_s = None if self.tau_s is None else ln_tau(T, *self.tau_s)
+        return ln_shear_viscosity(self.E_s, self.E_r, ln_s, ln_tau(T, *self.tau_m))
 
     def describe(self) -> str:
         """What this viscosity is, for outputs."""

@@ -31,6 +31,8 @@ which is what an FE code computes from the exported Prony series with ν → 1/2
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 __all__ = [
@@ -47,6 +49,7 @@ __all__ = [
     "ramp_relaxation_stress",
     "sls_loss",
     "sls_storage",
+    "viscous_weight",
 ]
 
 
@@ -301,18 +304,54 @@ def plga_prony(E_s, E_r, tau_s, tau_m):
     return np.stack([E_s, E_r], axis=-1), np.stack([tau_1, tau_m], axis=-1)
 
 
-def ln_shear_viscosity(E_s, E_r, ln_tau_s, ln_tau_m):
+def viscous_weight(E_s, E_r, ln_tau_s, ln_tau_m, *, exp=None):
+    """3 μ/τ_m = E_r + E_s τ_1/τ_m of Eq. 13: the modulus that, times τ_m/3, is the viscosity.
+
+    Parameters
+    ----------
+    E_s : float or array_like
+        SLS arm modulus, Pa.
+    E_r : float or array_like
+        Partially relaxed modulus E_r = E_m, Pa.
+    ln_tau_s : float, array_like or None
+        ln τ_s (s); None leaves the arm out (the weight is E_r).
+    ln_tau_m : float or array_like
+        ln τ_m (s).
+    exp : callable, optional
+        The exponential to use (default :func:`numpy.exp`); ``uncertainties.umath.exp``
+        propagates correlated errors through the same arithmetic.
+
+    Returns
+    -------
+    float or ndarray
+        E_r + E_s/(1 + e^{ln τ_m − ln τ_s}), Pa, since τ_1/τ_m = τ_s/(τ_s + τ_m): no τ near
+        e^{±70} is formed, and a vanishing arm (τ_s ≪ τ_m) underflows to E_r.
+    """
+    if ln_tau_s is None:
+        return E_r
+    if exp is None:
+        with np.errstate(over="ignore"):
+            return E_r + E_s / (1.0 + np.exp(np.subtract(ln_tau_m, ln_tau_s)))
+    return E_r + E_s / (1.0 + exp(ln_tau_m - ln_tau_s))
+
+
+def ln_shear_viscosity(E_s, E_r, ln_tau_s, ln_tau_m, *, exp=None, log=None):
     """ln of the shear viscosity μ = (E_s τ_1 + E_r τ_m)/3 of Eq. 13, in log space.
 
     Parameters
     ----------
     E_s : float or array_like
-        SLS arm modulus, Pa; 0 leaves the arm out (μ = E_r τ_m/3 = η_m/3).
+        SLS arm modulus, Pa.
     E_r : float or array_like
         Partially relaxed modulus E_r = E_m, Pa.
-    ln_tau_s, ln_tau_m : float or array_like
-        ln of τ_s and τ_m (s), e.g. from :func:`plgafit.models.arrhenius.ln_tau`; ``ln_tau_s``
-        is not used where E_s = 0.
+    ln_tau_s : float, array_like or None
+        ln τ_s (s), e.g. from :func:`plgafit.models.arrhenius.ln_tau`; None leaves the arm out
+        (μ = E_r τ_m/3 = η_m/3).
+    ln_tau_m : float or array_like
+        ln τ_m (s).
+    exp, log : callable, optional
+        The functions to use (default numpy's); ``uncertainties.umath``'s propagate correlated
+        errors through the same arithmetic.
 
     Returns
     -------
@@ -322,21 +361,16 @@ def ln_shear_viscosity(E_s, E_r, ln_tau_s, ln_tau_m):
     Notes
     -----
     μ = ∫₀^∞ G(t) dt with G = E/3 (incompressible, ν = 1/2): ∫ E_s e^{−t/τ_1} + E_r e^{−t/τ_m} dt
-    = E_s τ_1 + E_r τ_m (module docstring). Written as
-    ln μ = ln τ_m − ln 3 + ln(E_r + E_s σ(ln τ_s − ln τ_m)), σ(x) = 1/(1 + e^{−x}), since
-    τ_1/τ_m = τ_s/(τ_s + τ_m): no τ near e^{±70} is ever formed, so nothing overflows.
+    = E_s τ_1 + E_r τ_m (module docstring). Written as ln μ = ln τ_m − ln 3 + ln w with the
+    weight w of :func:`viscous_weight`, so nothing overflows.
     For dry PLGA (Table 1) the SLS arm adds 1.4-3 % to μ between 37 and 50 °C.
 
     References
     ----------
     Paper Eqs. 2, 5, 7, 13; PHYSICS.md §1 and §5 (the viscosity convention).
     """
-    from scipy.special import expit
-
-    E_s, E_r = np.asarray(E_s, dtype=float), np.asarray(E_r, dtype=float)
-    ln_m = np.asarray(ln_tau_m, dtype=float)
-    share = np.where(E_s > 0, expit(np.asarray(ln_tau_s, dtype=float) - ln_m), 0.0)
-    return ln_m - np.log(3.0) + np.log(E_r + E_s * share)
+    log = np.log if log is None else log
+    return ln_tau_m - math.log(3.0) + log(viscous_weight(E_s, E_r, ln_tau_s, ln_tau_m, exp=exp))
 
 
 def plga_relaxation_modulus(t, E_s, E_r, tau_s, tau_m):
