@@ -1,4 +1,6 @@
-"""One-way imports (STYLE.md): a module imports only from lower layers or its own package.
+"""The structure (STYLE.md): one-way imports, and each equation of models/ written only there.
+
+A module imports only from lower layers or its own package:
 
     __main__
     cli
@@ -62,3 +64,90 @@ def test_imports_go_down_the_layers(path):
             f"{rel}:{lineno}: layer {LEVEL[own]} module imports plgafit.{other} "
             f"(layer {LEVEL[other]})"
         )
+
+
+# Each physics equation that models/ holds lives there alone (STYLE.md: fitters, healing, export
+# and synth call it). A rule is the equation, the models/ module that holds it, and a pattern of
+# its arithmetic in the ast-normalised source (docstrings dropped, so prose does not count).
+# Each pattern must match in its models/ module (a stale pattern fails here) and nowhere else,
+# but for the listed exceptions.
+EQUATIONS = [
+    ("Eq. 2, centred: (1/T - 1/T_ref)", "models/arrhenius.py",
+     r"\(\s*1\.0\s*/\s*[\w.\[\]'\"]*T\w*\s*-\s*1\.0\s*/\s*[\w.\[\]'\"]*T_\w+['\"\]]*\s*\)"),
+    ("Eq. 2, from the prefactor: Q/(R T)", "models/arrhenius.py", r"Q\s*/\s*\(\s*R\s*\*\s*T"),
+    ("Eq. 10, Berthelot and OWRK: (1 + cos theta)", "models/surface_tension.py",
+     r"\(\s*1(\.0)?\s*\+\s*[\w.]*cos\("),
+    ("Eq. 12, a Debye term: x/(1 + x^2)", "models/viscoelastic.py",
+     r"/\s*\(\s*1(\.0)?\s*\+\s*(\w+)\s*\*\s*\2\s*\)"),
+    ("Eq. 12b in log space: ln(1 + e^2u)", "models/viscoelastic.py",
+     r"logaddexp\(\s*0(\.0)?\s*,\s*2"),
+    ("Eq. 13, E*(omega): i omega tau", "models/viscoelastic.py",
+     r"1j\s*\*\s*w\w*\s*\*\s*t\w*"),
+    ("Eq. 13, tau_1 of the exact Prony form", "models/viscoelastic.py",
+     r"(\w+)\s*\*\s*(\w+)\s*/\s*\(\s*\1\s*\+\s*\2\s*\)"
+     r"|1(\.0)?\s*/\s*\(\s*1(\.0)?\s*/\s*\w+\s*\+\s*1(\.0)?\s*/\s*\w+\s*\)"),
+    ("Eq. 13, the Prony sum: exp(-t/tau_i)", "models/viscoelastic.py",
+     r"exp\(\s*-\s*\w+\[\.\.\., None\]\s*/"),
+    ("Eq. 13, mu: tau_1/tau_m = 1/(1 + e^(ln tau_m - ln tau_s))", "models/viscoelastic.py",
+     r"/\s*\(\s*1(\.0)?\s*\+\s*[\w.]*exp\(\s*[\w.(]*ln_"),
+    ("Eq. 13, mu = tau_m w/3: ln 3", "models/viscoelastic.py", r"log\(\s*3(\.0)?\s*\)"),
+    ("Eq. 14: C1 (1 - e^-At)", "models/solvent.py", r"C1\s*\*\s*[\w.]*expm1\("),
+]
+#: (module, equation, why it may write the arithmetic itself).
+EQUATION_EXCEPTIONS = {
+    ("export/verify.py", "Eq. 12, a Debye term: x/(1 + x^2)"):
+        "the closed-form bound on the start-up transient of one term of a sine check, "
+        "2 E ωτ/(1 + ω²τ²), not a modulus of the material",
+}
+
+
+def _code(path: Path) -> str:
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    for node in ast.walk(tree):
+        body = getattr(node, "body", None)
+        first = body[0] if isinstance(body, list) and body else None
+        if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant) \
+                and isinstance(first.value.value, str):
+            body[0] = ast.Pass()
+    return ast.unparse(tree)
+
+
+SOURCES = {str(p.relative_to(SRC)): _code(p) for p in sorted(SRC.rglob("*.py"))}
+
+
+@pytest.mark.parametrize("name,home,pattern", EQUATIONS, ids=[e[0] for e in EQUATIONS])
+def test_each_equation_lives_in_models_alone(name, home, pattern):
+    import re
+
+    assert re.search(pattern, SOURCES[home]), f"{name}: the rule no longer matches {home}"
+    elsewhere = [rel for rel, code in SOURCES.items()
+                 if not rel.startswith("models/") and re.search(pattern, code)
+                 and (rel, name) not in EQUATION_EXCEPTIONS]
+    assert not elsewhere, f"{name} is written outside models/ in {elsewhere}: call {home}"
+
+
+#: Copies that this codebase once had outside models/, and the rule that must catch each.
+OLD_COPIES = [
+    ("Eq. 14: C1 (1 - e^-At)", "return -C1 * np.expm1(_neg_exponent(A, t))"),
+    ("Eq. 2, centred: (1/T - 1/T_ref)",
+     "ln = math.log(g['at_T_ref']) + sign * g['Q'] / R * (1.0 / T - 1.0 / g['T_ref'])"),
+    ("Eq. 13, mu: tau_1/tau_m = 1/(1 + e^(ln tau_m - ln tau_s))",
+     "inner = E_m + E_s / (1.0 + umath.exp(ln_m - ln_s))"),
+    ("Eq. 13, tau_1 of the exact Prony form", "t_1 = 1.0 / (1.0 / t_s + 1.0 / t_m)"),
+    ("Eq. 12b in log space: ln(1 + e^2u)", "return ln_es + u - np.logaddexp(0.0, 2.0 * u) - ly"),
+]
+
+
+@pytest.mark.parametrize("name,line", OLD_COPIES, ids=[c[0] for c in OLD_COPIES])
+def test_the_equation_rule_catches_an_old_copy(name, line):
+    import re
+
+    rule = {e[0]: e[2] for e in EQUATIONS}[name]
+    assert re.search(rule, ast.unparse(ast.parse(line)))
+
+
+@pytest.mark.parametrize("where,name", list(EQUATION_EXCEPTIONS))
+def test_each_equation_exception_is_still_needed(where, name):
+    import re
+
+    assert re.search({e[0]: e[2] for e in EQUATIONS}[name], SOURCES[where])

@@ -22,7 +22,6 @@ from typing import Any
 
 import numpy as np
 
-from plgafit.constants import R
 from plgafit.errors import (
     CardError,
     ExtrapolationWarning,
@@ -32,7 +31,7 @@ from plgafit.errors import (
 )
 from plgafit.fitting._result import FitResult, correlated
 from plgafit.fitting.linear import lstsq
-from plgafit.models.arrhenius import ln_prefactor, ln_tau
+from plgafit.models.arrhenius import ln_prefactor, ln_tau, ln_tau_jacobian
 
 __all__ = ["ArrheniusLaw", "fit_arrhenius"]
 
@@ -226,7 +225,7 @@ def fit_arrhenius(T, y, *, sigma_ln=None, T_ref: float | None = None, kind: str 
 
     # Column 2 is d ln y / dQ, so the second coefficient is Q itself in J/mol; lstsq's column
     # scaling removes the 1e-5 magnitude of (1/T − 1/T_ref)/R.
-    X = np.column_stack([np.ones_like(T), sign * (1.0 / T - 1.0 / T_ref) / R])
+    X = ln_tau_jacobian(T, T_ref, sign)
     fit = lstsq(X, ln_y, sigma_ln, names=NAMES)
     ln_ref, Q = (float(c) for c in fit.coef)
 

@@ -43,10 +43,10 @@ from typing import Any
 
 import numpy as np
 
-from plgafit.constants import ZERO_CELSIUS, R
+from plgafit.constants import ZERO_CELSIUS
 from plgafit.errors import ConvergenceWarning, FitError
 from plgafit.fitting._result import FitResult, curve, json_safe
-from plgafit.models.solvent import solvent_loss, solvent_loss_jacobian
+from plgafit.models.solvent import solvent_loss, solvent_loss_jacobian, solvent_rate
 
 __all__ = [
     "HOLD_TOLERANCE",
@@ -693,7 +693,7 @@ def equivalent_time(t, T, T_hold: float, Q: float = Q_EQUIVALENT) -> np.ndarray:
     """
     t = np.asarray(t, dtype=float)
     T = np.where(np.isfinite(T), T, T_hold)
-    w = np.exp(-(Q / R) * (1.0 / T - 1.0 / T_hold))
+    w = solvent_rate(T, Q, 1.0, T_hold)  # A(T)/A(T_hold), Eq. 14's Arrhenius rate
     return np.concatenate([[0.0], np.cumsum(0.5 * np.diff(t) * (w[1:] + w[:-1]))]) + t[0]
 
 

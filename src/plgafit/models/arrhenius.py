@@ -11,7 +11,7 @@ import numpy as np
 
 from plgafit.constants import R
 
-__all__ = ["ln_prefactor", "ln_tau", "ln_tau_from_prefactor", "tau"]
+__all__ = ["ln_prefactor", "ln_tau", "ln_tau_from_prefactor", "ln_tau_jacobian", "tau"]
 
 
 def ln_tau(T, Q, ln_tau_ref, T_ref):
@@ -46,6 +46,28 @@ def ln_tau(T, Q, ln_tau_ref, T_ref):
     """
     T = np.asarray(T, dtype=float) if np.ndim(T) else float(T)
     return ln_tau_ref + (Q / R) * (1.0 / T - 1.0 / T_ref)
+
+
+def ln_tau_jacobian(T, T_ref, sign: int = 1):
+    """Jacobian of :func:`ln_tau` with respect to (ln τ_ref, Q): columns 1 and (1/T − 1/T_ref)/R.
+
+    Parameters
+    ----------
+    T : array_like
+        Absolute temperatures, K, shape (n,).
+    T_ref : float
+        Reference temperature, K.
+    sign : {1, -1}
+        −1 for a rate (ln y = ln y_ref − (Q/R)(1/T − 1/T_ref)).
+
+    Returns
+    -------
+    ndarray, shape (n, 2)
+        The design matrix of the centred fit, linear in (ln τ_ref, Q): a straight-line fit in
+        1/T with the intercept at T_ref.
+    """
+    T = np.asarray(T, dtype=float)
+    return np.column_stack([np.ones_like(T), sign * ((1.0 / T - 1.0 / T_ref) / R)])
 
 
 def ln_tau_from_prefactor(T, Q, ln_tau0):

@@ -16,6 +16,7 @@ from types import MappingProxyType
 import numpy as np
 
 from plgafit.constants import ZERO_CELSIUS
+from plgafit.models.solvent import solvent_loss
 from plgafit.models.surface_tension import berthelot_gamma
 from plgafit.models.viscoelastic import (
     plga_loss,
@@ -339,7 +340,7 @@ def _tga_isothermal(truth, protocol, noise, rng, T_hold):
         on_ramp = t < t_ramp
         integral = np.where(on_ramp, 0.0, I_ramp + A_hold * (t - t_ramp))
         integral[on_ramp] = _ramp_rate_integral(t[on_ramp], truth, protocol, dT)
-    loss = -truth.solvent_C1 * np.expm1(-integral)
+    loss = solvent_loss(integral, truth.solvent_C1, 1.0)  # Eq. 14 with A t → ∫ A dt
     mass_true = m0 * (1.0 - loss)
     mass = mass_true + rng.normal(0.0, noise.mass_abs, n)
     temperature = T + rng.normal(0.0, noise.temperature_noise_sd, n)
