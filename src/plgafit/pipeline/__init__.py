@@ -1,0 +1,265 @@
+"""Named workflows that the CLI and notebooks call: files → fits → card → consumers.
+
+The workflows live here; :mod:`plgafit.pipeline.sections` turns fits into card sections and
+:mod:`plgafit.pipeline.report` writes the human report.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import warnings
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+from plgafit.constants import ZERO_CELSIUS
+from plgafit.errors import ExtrapolationWarning, PlgafitError, PlgafitWarning
+from plgafit.io import iter_data_files, load
+from plgafit.pipeline.report import card_report
+from plgafit.pipeline.sections import (
+    build_sections,
+    card_arrhenius,
+    per_path,
+    prony_section,
+    series_at,
+    shear_viscosity_entry,
+    welch_dof,
+)
+
+logger = logging.getLogger(__name__)
+
+__all__ = ["REFERENCE_PORE", "build_sections", "card_arrhenius", "card_report", "characterize",
+           "export_prony", "fragment", "inspect_paths", "load_all", "long_term_modulus_effect",
+           "per_path", "prony_at", "shear_viscosity_entry", "welch_dof"]
+
+
+def inspect_paths(paths: Iterable[str | Path], *, kind: str | None = None,
+                  format: str | None = None) -> list[dict[str, Any]]:
+    """Load every file named or found in the folders named, and summarise each.
+
+    A file that cannot be read gives an entry with ``kind`` None and an ``error`` message,
+    so that one bad file does not hide the others.
+    """
+    out = []
+    for f in iter_data_files(paths):
+        with warnings.catch_warnings():
+            # Every loader warning is also in the summary's "warnings" list.
+            warnings.simplefilter("ignore", PlgafitWarning)
+            try:
+                out.append(load(f, kind=kind, format=format).summary())
+            except PlgafitError as exc:
+                logger.debug("cannot read %s: %s", f, exc)
+                out.append({"path": str(f), "kind": None, "format": None, "n_points": 0,
+                            "temperatures_C": [], "warnings": [], "error": str(exc)})
+    return out
+
+
+def load_all(paths: Iterable[str | Path], *, kinds: dict[str, str] | None = None,
+             skipped: dict[str, str] | None = None) -> dict[str, list]:
+    """Load every data file named or found in the folders named, grouped by kind.
+
+    ``kinds`` names the kind of files whose content does not tell it: ``{"*": kind}`` for
+    every file, or ``{path: kind}`` for a file (or every file under a folder). A file found by
+    a folder walk that holds none of the five kinds (notes, a creep test) is skipped with a
+    warning, and listed in ``skipped`` (path → reason) when given; a file named alone is an
+    error. Loader warnings are collected into each measurement's ``meta.warnings``.
+    """
+    from plgafit.errors import LoaderWarning, UnknownKindError
+
+    paths = [Path(p) for p in paths]
+    named = {p.resolve() for p in paths if not p.is_dir()}
+    groups: dict[str, list] = {}
+    for f in iter_data_files(paths):
+        kind = per_path(kinds, f)
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", PlgafitWarning)
+                m = load(f, kind=kind)
+        except UnknownKindError as exc:
+            if kind is not None or f.resolve() in named:
+                raise
+            warnings.warn(f"{f}: skipped: {exc.reason}", LoaderWarning, stacklevel=2)
+            if skipped is not None:
+                skipped[str(f)] = f"not a measurement plgafit reads: {exc.reason}"
+            continue
+        groups.setdefault(m.kind, []).append(m)
+    return groups
+
+
+def characterize(paths: Iterable[str | Path], *, prony_temperature: float | None = None,
+                 E_inf: float = 0.0, kinds: dict[str, str] | None = None,
+                 hold_starts: dict | None = None) -> tuple[dict, dict]:
+    """Run every fitter on the files found and build the material card.
+
+    Parameters
+    ----------
+    paths
+        Files and folders (searched recursively) of instrument exports.
+    prony_temperature
+        Temperature (K) at which the card's Prony series is exact; default: the T_ref of τ_m.
+    E_inf
+        Long-term modulus (Pa) for FE codes that need one (PHYSICS.md §1); default 0.
+    kinds
+        Kinds of files whose content does not tell it (:func:`load_all`).
+    hold_starts
+        TGA hold starts, s from the start of each run (:func:`build_sections`).
+
+    Returns
+    -------
+    card, fits
+        The validated card (a dict) and the FitResult of each fitter, by name.
+    """
+    from plgafit.card import new_card, validate_card
+
+    skipped: dict[str, str] = {}
+    groups = load_all(paths, kinds=kinds, skipped=skipped)
+    if not groups:
+        raise PlgafitError("no instrument files found")
+    card = new_card(_inputs(groups))
+    sections, fits = build_sections(groups, hold_starts=hold_starts)
+    card.update(sections)
+    if skipped:
+        card.setdefault("fits", {}).setdefault("skipped", {}).update(skipped)
+    prony = prony_section(card, prony_temperature, E_inf)
+    if prony is not None:
+        card["prony"] = prony
+    validate_card(card)
+    return card, fits
+
+
+def _inputs(groups: dict[str, list]) -> list[dict]:
+    return [{"path": m.meta.source.path, "sha256": m.meta.source.sha256, "kind": m.kind,
+             "format": m.meta.source.format} for ms in groups.values() for m in ms]
+
+
+def fragment(paths: Iterable[str | Path], wanted: tuple[str, ...], *,
+             kinds: dict[str, str] | None = None, **options) -> tuple[dict, dict]:
+    """A card fragment (the same paths as a card) from the files of the ``wanted`` kinds only."""
+    groups = {k: v for k, v in load_all(paths, kinds=kinds).items() if k in wanted}
+    if not groups:
+        raise PlgafitError("no file of kind " + " or ".join(wanted) + " among the paths given")
+    sections, fits = build_sections(groups, **options)
+    return dict(sections, inputs=_inputs(groups)), fits
+
+
+def prony_at(card: dict, temperature: float | None = None):
+    """The card's Prony series at ``temperature`` (K), from its τ_s and τ_m laws.
+
+    Without a temperature the card's own ``prony`` section is returned as it is.
+    """
+    from plgafit.models.prony import PronySeries
+
+    if temperature is None:
+        pr = card.get("prony")
+        if pr is None:
+            raise PlgafitError("the card has no prony section; give a temperature")
+        try:
+            return PronySeries(E=tuple(t["E"]["value"] for t in pr["terms"]),
+                               tau=tuple(t["tau"]["value"] for t in pr["terms"]),
+                               E_inf=pr["E_inf"]["value"],
+                               temperature=pr["reference_temperature"]["value"],
+                               note=pr.get("note", ""))
+        except ValueError as exc:
+            raise PlgafitError(f"/prony: {exc}") from None
+    v = card.get("viscoelastic", {})
+    missing = [k for k in ("E_s", "E_r", "tau_s", "tau_m") if k not in v]
+    if missing:
+        raise PlgafitError("the card lacks /viscoelastic/" + ", /viscoelastic/".join(missing)
+                           + ": a Prony series needs E_s, E_r, tau_s and tau_m")
+    E_inf = card.get("prony", {}).get("E_inf", {}).get("value", 0.0)
+    for key in ("tau_s", "tau_m"):
+        lo, hi = v[key].get("T_range", (temperature, temperature))
+        if not lo - 1e-9 <= temperature <= hi + 1e-9:
+            warnings.warn(f"{key}: {temperature:.2f} K is outside the fitted range "
+                          f"{lo:.2f}-{hi:.2f} K", ExtrapolationWarning, stacklevel=2)
+    return series_at(v, temperature, E_inf)
+
+
+def export_prony(card: dict, fmt: str, *, temperature: float | None = None,
+                 output: str | Path | None = None, E_inf: float | None = None,
+                 effects: list | None = None) -> str:
+    """Write the card's Prony series in an FE format; returns the text (and writes ``output``).
+
+    Parameters
+    ----------
+    card
+        A validated material card.
+    fmt
+        One of the export formats (:data:`plgafit.export.FORMATS`).
+    temperature
+        K; default the card's own ``prony`` section.
+    output
+        File to write (atomically); none by default.
+    E_inf
+        A long-term modulus, Pa, in place of the card's (the paper's small E_3 for FE codes
+        that need one). When it is > 0, the healing integrator measures what it does to the
+        85 % healing time (:func:`long_term_modulus_effect`); the file's header says it.
+    effects
+        If a list is given, the effect (a dict) is appended to it.
+    """
+    import dataclasses as _dc
+
+    from plgafit.export import FORMATS, write
+
+    if fmt not in FORMATS:
+        raise PlgafitError(f"unknown export format {fmt!r}; expected one of {', '.join(FORMATS)}")
+    series = prony_at(card, temperature)
+    provenance = {}
+    if E_inf is not None:
+        if not (math.isfinite(E_inf) and E_inf >= 0):
+            raise PlgafitError(f"E_inf must be a finite modulus >= 0 Pa, not {E_inf!r}")
+        series = _dc.replace(series, E_inf=float(E_inf))
+    if series.E_inf > 0:
+        effect = long_term_modulus_effect(card, series)
+        provenance["E_inf_healing_effect"] = effect["text"]
+        if effects is not None:
+            effects.append(effect)
+    return write(series, fmt, output, provenance=provenance)
+
+
+#: The pore on which an export's long-term modulus is judged: the paper's Fig. 9 pore
+#: (V0 = 91.6 µm³, a0/b0 = 2.5/7) in a 25 µm film.
+REFERENCE_PORE = {"V0": 91.6e-18, "aspect": 2.5 / 7.0, "H0": 25e-6}
+
+
+def long_term_modulus_effect(card: dict, series, fraction: float = 0.85) -> dict:
+    """What a long-term modulus E_inf does to the healing time, by the healing integrator.
+
+    The small-slope viscoelastic level (:func:`plgafit.healing.linear.viscoelastic_healing_times`,
+    correspondence principle, G = E/3) heals :data:`REFERENCE_PORE` with ``series`` as exported
+    and with the same series at E_inf = 0; a non-zero long-term modulus stops the healing where
+    it balances the capillary stress (PHYSICS.md §1). Returns ``{"E_inf_Pa", "t_exact_s",
+    "t_s" (None if the fraction is never reached), "rel_change", "plateau", "text"}``.
+    """
+    import dataclasses as _dc
+
+    from plgafit.healing import PoreGeometry
+    from plgafit.healing.linear import viscoelastic_healing_times, viscoelastic_plateau
+    from plgafit.units import readable_duration
+
+    gamma = card.get("surface", {}).get("gamma", {}).get("value")
+    if gamma is None:
+        raise PlgafitError("the card has no /surface/gamma: the effect of E_inf on healing "
+                           "needs the surface tension")
+    g = PoreGeometry.from_volume(REFERENCE_PORE["V0"], REFERENCE_PORE["aspect"],
+                                 REFERENCE_PORE["H0"])
+    exact = _dc.replace(series, E_inf=0.0)
+    t0 = float(viscoelastic_healing_times(fraction, exact, gamma, g.a0, g.H0)[0])
+    plateau = float(viscoelastic_plateau(series, gamma, g.a0, g.H0))
+    where = (f"Fig. 9 pore a0 {g.a0 * 1e6:.3g} um, b0 {g.b0 * 1e6:.3g} um, H0 "
+             f"{g.H0 * 1e6:.3g} um, {series.temperature - ZERO_CELSIUS:.2f} degC, small-slope "
+             "viscoelastic level")
+    if plateau >= 1.0 - fraction:
+        t, rel = None, math.inf
+        text = (f"E_inf = {series.E_inf:.4g} Pa stops healing at {100 * (1 - plateau):.3g} % "
+                f"of the depth: t{100 * fraction:g} is never reached ({where})")
+        warnings.warn(text, PlgafitWarning, stacklevel=3)
+    else:
+        t = float(viscoelastic_healing_times(fraction, series, gamma, g.a0, g.H0)[0])
+        rel = t / t0 - 1.0
+        text = (f"E_inf = {series.E_inf:.4g} Pa: t{100 * fraction:g} {100 * rel:+.3g} % "
+                f"({readable_duration(t0)} -> {readable_duration(t)}), healing stops at depth "
+                f"{plateau:.3g} b0 ({where})")
+    return {"E_inf_Pa": series.E_inf, "fraction": fraction, "t_exact_s": t0, "t_s": t,
+            "rel_change": rel, "plateau": plateau, "text": text}
