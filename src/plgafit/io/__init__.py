@@ -29,8 +29,9 @@ from pathlib import Path
 from plgafit.atomic import is_own_output
 from plgafit.errors import LoaderError, UsageError
 from plgafit.io import netzsch, table, trios_json, trios_lims, trios_text, ua
-from plgafit.io._assemble import ParsedFile, build
 from plgafit.io._text import NotUTF8, read_text_file
+from plgafit.io.build import build
+from plgafit.io.parsed import ParsedFile
 from plgafit.types import KINDS, Measurement
 from plgafit.vocabulary import FILE_FORMATS
 

@@ -22,8 +22,10 @@ from pathlib import Path
 import numpy as np
 
 from plgafit.errors import LoaderError
-from plgafit.io._assemble import ParsedFile, RawStep, find_column, geometry_from
 from plgafit.io._table import ArrayBlock
+from plgafit.io.columns import find_column
+from plgafit.io.detect import geometry_from
+from plgafit.io.parsed import ParsedFile, RawStep
 from plgafit.io.table import _check_duplicates, _is_unit_row, split_name_unit
 from plgafit.types import KINDS
 

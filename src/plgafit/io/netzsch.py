@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from plgafit.io._assemble import ParsedFile, RawStep
 from plgafit.io._table import Block
 from plgafit.io._text import TextFile
+from plgafit.io.parsed import ParsedFile, RawStep
 
 NAME = "netzsch"
 _SEPARATORS = {"SEMICOLON": ";", "TAB": "\t", "COMMA": ",", "SPACE": None}

@@ -28,9 +28,10 @@ from __future__ import annotations
 import itertools
 import re
 
-from plgafit.io._assemble import ParsedFile, RawStep, find_column
 from plgafit.io._table import Block
 from plgafit.io._text import TextFile
+from plgafit.io.columns import find_column
+from plgafit.io.parsed import ParsedFile, RawStep
 from plgafit.types import KINDS
 from plgafit.units import normalize
 

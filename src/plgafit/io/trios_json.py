@@ -18,9 +18,10 @@ import json
 
 import numpy as np
 
-from plgafit.io._assemble import ParsedFile, RawStep, geometry_from
 from plgafit.io._table import ArrayBlock
 from plgafit.io._text import TextFile
+from plgafit.io.detect import geometry_from
+from plgafit.io.parsed import ParsedFile, RawStep
 
 NAME = "trios_json"
 _LINKS = ("Results Step Id", "Procedure Step Id")

@@ -18,9 +18,10 @@ from __future__ import annotations
 import itertools
 import re
 
-from plgafit.io._assemble import ParsedFile, RawStep, geometry_from
 from plgafit.io._table import Block
 from plgafit.io._text import TextFile
+from plgafit.io.detect import geometry_from
+from plgafit.io.parsed import ParsedFile, RawStep
 
 NAMES = ("trios_text", "trios_csv")
 _STEP = re.compile(rb"^\[step\]\r?$", re.M | re.I)

@@ -14,9 +14,10 @@ import re
 import numpy as np
 
 from plgafit.constants import ZERO_CELSIUS
-from plgafit.io._assemble import ParsedFile, RawStep, geometry_from
 from plgafit.io._table import Block
 from plgafit.io._text import TextFile
+from plgafit.io.detect import geometry_from
+from plgafit.io.parsed import ParsedFile, RawStep
 from plgafit.units import parse_unit
 
 NAME = "ta_universal"
