@@ -42,9 +42,9 @@ SHIPPED_PROTOCOL = Protocol(log_thin_after=10.0)
 _FORMAT_NAMES = {
     "trios_text": "TA TRIOS plain text export (`[step]` blocks), TAB",
     "trios_lims": 'TA TRIOS "Export to LIMS" text (`[Step]` blocks, `Data point` rows)',
-    "ua_text": "TA Universal Analysis TGA export, UTF-16 LE with BOM, CRLF",
-    "tidy_csv": "plgafit tidy CSV (`# plgafit tidy csv v1`)",
-    "goniometer_csv": "goniometer table, `;` and decimal comma, UTF-8 with BOM, CRLF",
+    "ta_universal": "TA Universal Analysis TGA export, UTF-16 LE with BOM, CRLF",
+    "plgafit_tidy": "plgafit tidy CSV (`# plgafit tidy csv v1`)",
+    "table": "goniometer table, `;` and decimal comma, UTF-8 with BOM, CRLF",
 }
 
 
@@ -95,7 +95,7 @@ def _derived_table(truth: MaterialTruth, protocol: Protocol) -> list[str]:
 
 
 def _digits(fmt: str) -> str:
-    if fmt == "ua_text":
+    if fmt == "ta_universal":
         return f"{DIGITS[fmt]} (6 in E notation below 1e-3)"
     return str(DIGITS[fmt])
 

@@ -262,7 +262,7 @@ def test_gamma_converges_to_31_3_with_enough_films(tmp_path):
 
     data = generate("contact_angle", protocol=Protocol(contact_samples=10, contact_spots=10),
                     seed=5)
-    m = load(write(data, tmp_path / "ca.csv", "goniometer_csv").path)
+    m = load(write(data, tmp_path / "ca.csv", "table").path)
     res = fit_contact_angles([m])
     se = res.stderr["gamma"]
     assert se < 0.3e-3

@@ -51,7 +51,7 @@ def runs(tmp_path_factory):
     out = {}
     for T_c, seed in HOLDS.items():
         data = synth.generate("tga_isothermal", seed=seed, hold_temperature=T_c + ZERO_CELSIUS)
-        rec = synth.write(data, folder / f"tga_{T_c:.0f}C.csv", "tidy_csv")
+        rec = synth.write(data, folder / f"tga_{T_c:.0f}C.csv", "plgafit_tidy")
         out[T_c] = (data, load(rec.path), rec.path)
     return out
 
@@ -218,7 +218,7 @@ def test_reproducible_bit_for_bit(runs, tmp_path):
     a, b = fit_tga(m), fit_tga(m)
     again = synth.generate("tga_isothermal", seed=HOLDS[50.0],
                            hold_temperature=50.0 + ZERO_CELSIUS)
-    c = fit_tga(load(synth.write(again, tmp_path / "again.csv", "tidy_csv").path))
+    c = fit_tga(load(synth.write(again, tmp_path / "again.csv", "plgafit_tidy").path))
     for other in (b, c):
         assert dict(other.values) == dict(a.values)
         assert dict(other.stderr) == dict(a.stderr)
@@ -515,7 +515,7 @@ def test_tga_stderr_coverage_on_realistic_heating_ramps(tmp_path):
         data = synth.generate("tga_isothermal", truth=truth, protocol=protocol, noise=noise,
                               seed=5000 + k,
                               hold_temperature=float(rng.uniform(45.0, 70.0)) + ZERO_CELSIUS)
-        m = load(synth.write(data, tmp_path / f"h{k}.csv", "tidy_csv").path)
+        m = load(synth.write(data, tmp_path / f"h{k}.csv", "plgafit_tidy").path)
         res = fit_tga(m)
         C1, A = _hold_truth(data, protocol, truth, res.details["hold_start"]["index"])
         hits["C1"].append(abs(res.values["C1"] - C1) <= 2 * res.stderr["C1"])

@@ -17,15 +17,6 @@ from plgafit.constants import ZERO_CELSIUS
 from plgafit.io import load
 from plgafit.synth import FORMATS, NoiseModel, Protocol, generate, write
 
-#: The loader's name for each writer's format.
-LOADER_FORMAT = {
-    "trios_lims": "trios_lims",
-    "trios_text": "trios_text",
-    "ua_text": "ta_universal",
-    "tidy_csv": "plgafit_tidy",
-    "goniometer_csv": "table",
-}
-
 # A short protocol keeps every file small; the physics and the writers are the same.
 SMALL = Protocol(
     relaxation_temperatures=(55.0 + ZERO_CELSIUS, 65.0 + ZERO_CELSIUS),
@@ -74,7 +65,7 @@ def test_every_kind_and_format_round_trips(tmp_path, fmt, kind):
     record = write(data, tmp_path / f"{kind}.{fmt}.txt", fmt)
     m = load(record.path)
     assert m.kind == kind
-    assert m.meta.source.format == LOADER_FORMAT[fmt]
+    assert m.meta.source.format == record.format == fmt
     assert_round_trip(record, m, record.rtol)
 
 
@@ -105,7 +96,7 @@ UNITS = {
 KINDS_WITH_UNITS = {
     "trios_lims": ("stress_relaxation", "dma_frequency_sweep", "dma_temperature_sweep"),
     "trios_text": ("stress_relaxation", "dma_frequency_sweep", "dma_temperature_sweep"),
-    "tidy_csv": ("stress_relaxation", "dma_frequency_sweep", "dma_temperature_sweep",
+    "plgafit_tidy": ("stress_relaxation", "dma_frequency_sweep", "dma_temperature_sweep",
                  "tga_isothermal"),
 }
 
@@ -117,7 +108,7 @@ def text_layouts(draw):
     options = {"units": draw(UNITS[kind]), "newline": draw(st.sampled_from(["\n", "\r\n"]))}
     if fmt == "trios_text":
         options["delimiter"] = draw(st.sampled_from(["\t", ","]))
-    if fmt == "tidy_csv":
+    if fmt == "plgafit_tidy":
         decimal = draw(st.sampled_from([".", ","]))
         delims = [";", "\t"] if decimal == "," else [",", ";", "\t"]
         options["decimal"] = decimal
@@ -134,6 +125,7 @@ def test_units_delimiters_decimal_marks_and_newlines_round_trip(tmp_path, layout
     record = write(data, path, fmt, **options)
     m = load(path)
     assert m.kind == kind
+    assert m.meta.source.format == record.format
     assert_round_trip(record, m, record.rtol)
 
 
@@ -144,7 +136,7 @@ def test_units_delimiters_decimal_marks_and_newlines_round_trip(tmp_path, layout
        seed=st.integers(0, 2**16))
 def test_re_encoded_files_load_identically(tmp_path, encoding, kind, seed):
     data = generate(kind, protocol=SMALL, seed=seed)
-    record = write(data, tmp_path / f"ref-{seed}.csv", "tidy_csv")
+    record = write(data, tmp_path / f"ref-{seed}.csv", "plgafit_tidy")
     text = record.path.read_text(encoding="utf-8")
     if encoding.endswith("-bom"):
         codec = encoding[: -len("-bom")]
@@ -163,7 +155,7 @@ def test_re_encoded_files_load_identically(tmp_path, encoding, kind, seed):
 @pytest.mark.parametrize("encoding", ["utf-16", "cp1252", "cp437", "cp850"])
 def test_ua_encodings_round_trip(tmp_path, encoding):
     data = generate("tga_isothermal", protocol=SMALL, seed=3)
-    record = write(data, tmp_path / f"ua-{encoding}.txt", "ua_text", encoding=encoding)
+    record = write(data, tmp_path / f"ua-{encoding}.txt", "ta_universal", encoding=encoding)
     m = load(record.path)
     assert m.meta.source.format == "ta_universal"
     assert_round_trip(record, m, record.rtol)

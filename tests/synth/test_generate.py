@@ -8,8 +8,10 @@ import math
 import numpy as np
 import pytest
 
+from plgafit import vocabulary
 from plgafit.constants import ZERO_CELSIUS
 from plgafit.synth import (
+    DIGITS,
     FORMATS,
     RTOL,
     MaterialTruth,
@@ -268,8 +270,9 @@ def test_dataset_contents(tmp_path):
     assert len(by_kind["stress_relaxation"][0].steps) == 6
     assert [r.format for r in by_kind["dma_temperature_sweep"]] == ["trios_lims"] * 3
     assert [len(r.steps) for r in by_kind["dma_frequency_sweep"]] == [9]
-    assert [r.format for r in by_kind["contact_angle"]] == ["goniometer_csv"]
-    assert sorted(r.format for r in by_kind["tga_isothermal"]) == ["tidy_csv", "ua_text", "ua_text"]
+    assert [r.format for r in by_kind["contact_angle"]] == ["table"]
+    assert sorted(r.format for r in by_kind["tga_isothermal"]) == [
+        "plgafit_tidy", "ta_universal", "ta_universal"]
     holds = sorted(r.steps[0].nominal_temperature - ZERO_CELSIUS for r in by_kind["tga_isothermal"])
     assert holds == pytest.approx([50.0, 55.0, 65.0])
     # the shipped dataset must stay well under 2 MB
@@ -291,7 +294,7 @@ def test_every_kind_and_format_writes_reproducibly(tmp_path, kind, fmt):
 
 def test_format_fingerprints_and_encodings(tmp_path):
     tga = generate("tga_isothermal", seed=1)
-    ua = write(tga, tmp_path / "ua.txt", "ua_text").path.read_bytes()
+    ua = write(tga, tmp_path / "ua.txt", "ta_universal").path.read_bytes()
     assert ua.startswith(b"\xff\xfe")  # UTF-16 LE BOM, as the real Q500 export
     text = ua[2:].decode("utf-16-le")
     lines = text.split("\r\n")
@@ -301,7 +304,7 @@ def test_format_fingerprints_and_encodings(tmp_path):
     # 0.04 s = 6.66667E-4 min: the E-notation quirk of the real file's first row
     assert lines[start + 2].startswith("6.66667E-4\t")
     assert lines[-2].startswith("-1.000000\t") and lines[-1] == ""
-    ansi = write(tga, tmp_path / "ua8.txt", "ua_text", encoding="cp1252").path.read_bytes()
+    ansi = write(tga, tmp_path / "ua8.txt", "ta_universal", encoding="cp1252").path.read_bytes()
     assert b"Temperature (\xb0C)" in ansi
 
     sweep = generate("dma_frequency_sweep", seed=1)
@@ -312,13 +315,37 @@ def test_format_fingerprints_and_encodings(tmp_path):
     assert csv.startswith("Filename,") and "\n[step]\nFrequency sweep (25.0 °C) - 1\n" in csv
 
     ca = generate("contact_angle", seed=1)
-    gon = write(ca, tmp_path / "ca.csv", "goniometer_csv").path.read_bytes()
+    gon = write(ca, tmp_path / "ca.csv", "table").path.read_bytes()
     header = "\ufeffSample;Spot;Liquid;Theta(L) [°];Theta(R) [°];Mean [°]\r\n"
     assert gon.startswith(header.encode())
-    tidy = write(ca, tmp_path / "ca_tidy.csv", "tidy_csv", delimiter=";", decimal=",")
+    tidy = write(ca, tmp_path / "ca_tidy.csv", "plgafit_tidy", delimiter=";", decimal=",")
     head = tidy.path.read_text("utf-8").split("\n")
     assert head[:2] == ["# plgafit tidy csv v1", "# kind: contact_angle"]
     assert head[4] == "sample;position;liquid;angle left [°];angle right [°];angle [°]"
+
+
+def test_synth_names_its_formats_as_the_loaders_do():
+    # One vocabulary: every format the writers know is a format the loaders read.
+    assert set(FORMATS) <= set(vocabulary.FILE_FORMATS)
+    assert set(DIGITS) == set(RTOL) == set(FORMATS)
+
+
+WRITTEN = [(fmt, kinds[0], {}) for fmt, kinds in FORMATS.items()]
+WRITTEN.append(("trios_text", "dma_frequency_sweep", {"delimiter": ","}))
+
+
+@pytest.mark.parametrize(("fmt", "kind", "options"), WRITTEN,
+                         ids=[f"{f}-{k}-{'-'.join(o)}" for f, k, o in WRITTEN])
+def test_a_written_file_loads_as_the_format_its_record_names(tmp_path, fmt, kind, options):
+    from plgafit.io import load
+
+    data = generate(kind, protocol=Protocol(log_thin_after=1.0, relaxation_max_duration=60.0,
+                                            tga_hold=1800.0, tga_dt=30.0), seed=5)
+    record = write(data, tmp_path / f"{fmt}.txt", fmt, **options)
+    assert record.format in vocabulary.FILE_FORMATS
+    assert load(record.path).meta.source.format == record.format
+    if options.get("delimiter") == ",":
+        assert record.format == "trios_csv"  # the comma export, as the loader names it
 
 
 def test_writer_rejects_what_it_cannot_write(tmp_path):
@@ -328,7 +355,7 @@ def test_writer_rejects_what_it_cannot_write(tmp_path):
     with pytest.raises(ValueError, match="unknown format"):
         write(data, tmp_path / "x.txt", "netzsch")
     with pytest.raises(ValueError, match="delimiter"):
-        write(data, tmp_path / "x.csv", "tidy_csv", decimal=",")
+        write(data, tmp_path / "x.csv", "plgafit_tidy", decimal=",")
     with pytest.raises(ValueError, match="unknown measurement kind"):
         generate("creep")
 

@@ -55,7 +55,7 @@ def _plan(protocol: Protocol) -> list[_Planned]:
     plan.append(
         _Planned(20, "dma_frequency_sweep", "trios_lims", "dma_frequency_sweeps.txt", "PLGA-dry-FS")
     )
-    plan.append(_Planned(30, "contact_angle", "goniometer_csv", "contact_angles.csv", "PLGA-dry"))
+    plan.append(_Planned(30, "contact_angle", "table", "contact_angles.csv", "PLGA-dry"))
     for i, T in enumerate(protocol.tga_temperatures):
         label = f"{T - ZERO_CELSIUS:g}C"
         tidy = i == len(protocol.tga_temperatures) - 1
@@ -63,7 +63,7 @@ def _plan(protocol: Protocol) -> list[_Planned]:
             _Planned(
                 40 + i,
                 "tga_isothermal",
-                "tidy_csv" if tidy else "ua_text",
+                "plgafit_tidy" if tidy else "ta_universal",
                 f"tga_isothermal_{label}.csv" if tidy else f"tga_isothermal_{label}.txt",
                 f"PLGA-dry-TGA-{label}",
                 hold_temperature=T,

@@ -8,28 +8,36 @@ that a round-trip test can compare to exactly what was printed.
 
 Formats (FORMATS.md sections in brackets)
 -----------------------------------------
+Each format is named as the loaders name it (:data:`plgafit.vocabulary.FILE_FORMATS`), and
+:attr:`FileRecord.format` is the name :func:`plgafit.io.load` reports for the file
+(``meta.source.format``).
+
 ``trios_lims``
     TA TRIOS "Export to LIMS" text [§1.1]: UTF-8 without BOM, TAB, ``[Step]`` blocks whose rows
     start with ``Data point``. 15 significant digits, .NET ``G15`` style (``3.02912361860308E-09``),
     as the real ARES-G2 exports.
 ``trios_text``
-    TA TRIOS plain text / CSV export [§1.2]: top key/value block, ``[File Parameters]``,
+    TA TRIOS plain text export [§1.2]: top key/value block, ``[File Parameters]``,
     ``[Geometry Parameters]``, then ``[step]`` blocks (step name with a running index, names
-    row, units row, data) separated by blank lines. TAB or comma. 6 significant digits with
+    row, units row, data) separated by blank lines, TAB-separated. 6 significant digits with
     unpadded exponents (``1.25336e-6``), the reduced precision of the AR-G2 export.
-``ua_text``
+``trios_csv``
+    The same export comma-separated [§1.2]. ``trios_text`` with ``delimiter=","`` writes it too
+    (and records it as ``trios_csv``).
+``ta_universal``
     TA Universal Analysis signal export of a TGA run [§3]: UTF-16 LE with BOM (or an 8-bit code
     page), CRLF, ``SigN`` header lines, ``StartOfData``, marker rows with a negative first
     field. 7 significant digits, as the Q500 file, including its quirks: no leading zero
     where the field would exceed 10 characters (``.004166667``) and 6-digit E notation below
     that (``6.66667E-4``).
-``tidy_csv``
+``plgafit_tidy``
     plgafit's documented hand-written table: ``#`` comment lines, one ``name [unit]`` header
     row, a leading ``step`` column in multi-step files. 10 significant digits.
-``goniometer_csv``
+``table``
     A contact-angle table as a European lab's goniometer software would export it (no real
     export was found, FORMATS.md §6): ``;`` separated, decimal comma, UTF-8 with BOM, CRLF.
-    4 significant digits (0.01° at 10-99°).
+    4 significant digits (0.01° at 10-99°). The loaders read it with their generic ``table``
+    reader, hence the name.
 """
 
 from __future__ import annotations
@@ -57,12 +65,13 @@ __all__ = [
 ]
 
 #: Significant digits each format prints its data with.
-DIGITS = {"trios_lims": 15, "trios_text": 6, "ua_text": 7, "tidy_csv": 10, "goniometer_csv": 4}
+DIGITS = {"trios_lims": 15, "trios_text": 6, "trios_csv": 6, "ta_universal": 7, "plgafit_tidy": 10,
+          "table": 4}
 
 _EPS = float(np.finfo(float).eps)
 
 # UA falls back to 6 significant digits in E notation for values below 1e-3 (see _ua_number).
-_MIN_DIGITS = {**DIGITS, "ua_text": 6}
+_MIN_DIGITS = {**DIGITS, "ta_universal": 6}
 
 #: Relative precision of the printed data, for comparing what a loader reads with the SI arrays:
 #: half a unit in the last of d significant digits is at most 0.5·10^(1−d) of the value, and
@@ -71,19 +80,22 @@ _MIN_DIGITS = {**DIGITS, "ua_text": 6}
 #: absolute error is the same and |T in K| > |T in °C| above −136 °C.
 RTOL = {fmt: 0.5 * 10.0 ** (1 - d) + 8 * _EPS for fmt, d in _MIN_DIGITS.items()}
 
+_TRIOS_KINDS = ("stress_relaxation", "dma_temperature_sweep", "dma_frequency_sweep")
+
 #: The measurement kinds each format can hold.
 FORMATS = {
-    "trios_lims": ("stress_relaxation", "dma_temperature_sweep", "dma_frequency_sweep"),
-    "trios_text": ("stress_relaxation", "dma_temperature_sweep", "dma_frequency_sweep"),
-    "ua_text": ("tga_isothermal",),
-    "tidy_csv": (
+    "trios_lims": _TRIOS_KINDS,
+    "trios_text": _TRIOS_KINDS,
+    "trios_csv": _TRIOS_KINDS,
+    "ta_universal": ("tga_isothermal",),
+    "plgafit_tidy": (
         "stress_relaxation",
         "dma_temperature_sweep",
         "dma_frequency_sweep",
         "contact_angle",
         "tga_isothermal",
     ),
-    "goniometer_csv": ("contact_angle",),
+    "table": ("contact_angle",),
 }
 
 _TRIOS_VERSION = "5.1.1.46572"
@@ -103,7 +115,8 @@ class FileRecord:
     path : Path
         Where the file is.
     kind, format : str
-        Measurement kind and file format (a key of :data:`FORMATS`).
+        Measurement kind and file format: a key of :data:`FORMATS`, and the name the loaders
+        report for the file (``trios_csv`` for ``trios_text`` written with ``delimiter=","``).
     sample : str
         Specimen label written to the file.
     steps : tuple of SynthStep
@@ -533,13 +546,19 @@ def _write_trios_text(data, path, *, delimiter="\t", newline="\n", units=None):
             "",
         ]
     _write_text(path, lines, newline, "utf-8")
-    return dict(encoding="utf-8", delimiter=delimiter, decimal=".", newline=newline)
+    return dict(format="trios_text" if delimiter == "\t" else "trios_csv", encoding="utf-8",
+                delimiter=delimiter, decimal=".", newline=newline)
+
+
+def _write_trios_csv(data, path, *, newline="\n", units=None):
+    """The TRIOS text export with commas: ``trios_text`` with ``delimiter=","``."""
+    return _write_trios_text(data, path, delimiter=",", newline=newline, units=units)
 
 
 _UA_ENCODINGS = ("utf-16", "cp1252", "cp437", "cp850")
 
 
-def _write_ua_text(data, path, *, encoding="utf-16", newline="\r\n"):
+def _write_ta_universal(data, path, *, encoding="utf-16", newline="\r\n"):
     if encoding not in _UA_ENCODINGS:
         raise ValueError(f"UA encoding must be one of {_UA_ENCODINGS}; got {encoding!r}")
     if len(data.steps) != 1:
@@ -596,7 +615,7 @@ def _write_ua_text(data, path, *, encoding="utf-16", newline="\r\n"):
     return dict(encoding=encoding, delimiter="\t", decimal=".", newline=newline)
 
 
-def _write_tidy_csv(data, path, *, delimiter=",", decimal=".", newline="\n", units=None):
+def _write_plgafit_tidy(data, path, *, delimiter=",", decimal=".", newline="\n", units=None):
     if decimal not in (".", ","):
         raise ValueError(f"decimal must be '.' or ','; got {decimal!r}")
     if delimiter not in (",", ";", "\t") or delimiter == decimal:
@@ -628,7 +647,7 @@ _GONIOMETER_COLUMNS = (
 )
 
 
-def _write_goniometer_csv(data, path, *, encoding="utf-8-sig", newline="\r\n"):
+def _write_table(data, path, *, encoding="utf-8-sig", newline="\r\n"):
     columns = _GONIOMETER_COLUMNS
     lines = [";".join(c.name for c in columns)]
     for step in data.steps:
@@ -640,9 +659,10 @@ def _write_goniometer_csv(data, path, *, encoding="utf-8-sig", newline="\r\n"):
 _WRITERS = {
     "trios_lims": _write_trios_lims,
     "trios_text": _write_trios_text,
-    "ua_text": _write_ua_text,
-    "tidy_csv": _write_tidy_csv,
-    "goniometer_csv": _write_goniometer_csv,
+    "trios_csv": _write_trios_csv,
+    "ta_universal": _write_ta_universal,
+    "plgafit_tidy": _write_plgafit_tidy,
+    "table": _write_table,
 }
 
 
@@ -663,11 +683,12 @@ def write(data: SynthData, path: str | os.PathLike, fmt: str, **options) -> File
         * ``trios_lims``: ``newline`` (``"\\n"`` default, or ``"\\r\\n"``), ``units``
           (mapping of array key to unit string, e.g. ``{"storage": "Pa"}``).
         * ``trios_text``: ``delimiter`` (``"\\t"`` default or ``","``), ``newline``, ``units``.
-        * ``ua_text``: ``encoding`` (``"utf-16"`` = UTF-16 LE with BOM, default; or
+        * ``trios_csv``: ``newline``, ``units``.
+        * ``ta_universal``: ``encoding`` (``"utf-16"`` = UTF-16 LE with BOM, default; or
           ``"cp1252"``, ``"cp437"``, ``"cp850"``), ``newline`` (``"\\r\\n"`` default).
-        * ``tidy_csv``: ``delimiter`` (``","`` default, ``";"``, TAB), ``decimal`` (``"."``
+        * ``plgafit_tidy``: ``delimiter`` (``","`` default, ``";"``, TAB), ``decimal`` (``"."``
           default or ``","``), ``newline``, ``units``.
-        * ``goniometer_csv``: ``encoding`` (``"utf-8-sig"`` default), ``newline`` (CRLF default).
+        * ``table``: ``encoding`` (``"utf-8-sig"`` default), ``newline`` (CRLF default).
 
     Returns
     -------
@@ -684,13 +705,14 @@ def write(data: SynthData, path: str | os.PathLike, fmt: str, **options) -> File
     _check_newline(options.get("newline", "\n"))
     path = Path(path)
     layout = _WRITERS[fmt](data, path, **options)
+    written = layout.pop("format", fmt)
     return FileRecord(
         path=path,
         kind=data.kind,
-        format=fmt,
+        format=written,
         sample=data.sample,
         steps=data.steps,
-        rtol=RTOL[fmt],
+        rtol=RTOL[written],
         seed=data.seed,
         **layout,
     )
@@ -727,15 +749,17 @@ def printed_precision(path: str | os.PathLike) -> float:
         head = _sniff_text(fh.read(512))
     first = head.lstrip().split("\n", 1)[0].rstrip("\r")
     if first == "CLOSED":
-        fmt = "ua_text"
+        fmt = "ta_universal"
     elif first == "[Version]":
         fmt = "trios_lims"
-    elif first.startswith(("Filename\t", "Filename,")):
+    elif first.startswith("Filename\t"):
         fmt = "trios_text"
+    elif first.startswith("Filename,"):
+        fmt = "trios_csv"
     elif first.startswith("# plgafit tidy csv"):
-        fmt = "tidy_csv"
+        fmt = "plgafit_tidy"
     elif first.startswith("Sample;Spot;"):
-        fmt = "goniometer_csv"
+        fmt = "table"
     else:
         raise ValueError(
             f"{os.fspath(path)}: not a file written by plgafit.synth (first line {first!r})"
