@@ -62,35 +62,12 @@ import os
 import re
 
 from plgafit.errors import LoaderError, UsageError
-from plgafit.export import (
-    BULK_TEXT,
-    _check_bulk,
-    _check_poisson,
-    _finish,
-    _float,
-    _header,
-    _header_values,
-    _long_term,
-    _num,
-    _series_from_header,
-)
+from plgafit.export import _common
 from plgafit.models.prony import PronySeries
 
 __all__ = ["read", "write"]
 
 _NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_\-]{0,79}$")
-
-
-def _relative(series: PronySeries) -> list[float]:
-    """g_i = E_i/E0, nudged by at most a few ulps so that fsum(g) ≤ 1 (Abaqus requires Σg ≤ 1)."""
-    g = list(series.g)
-    excess = math.fsum(g) - 1.0
-    if excess > 0.0:  # only when E_inf = 0 and rounding pushed the sum over 1
-        k = max(range(len(g)), key=g.__getitem__)
-        g[k] -= excess
-        while math.fsum(g) > 1.0:
-            g[k] = math.nextafter(g[k], 0.0)
-    return g
 
 
 def write(
@@ -130,30 +107,30 @@ def write(
     plgafit.errors.UsageError
         For an invalid option.
     """
-    nu = _check_poisson(poisson)
-    bulk = _check_bulk(bulk)
+    nu = _common.check_poisson(poisson)
+    bulk = _common.check_bulk(bulk)
     if material is not None and not _NAME.match(material):
         raise UsageError(f"material name must be a letter then letters, digits, _ or -, at "
                          f"most 80 characters; got {material!r}")
-    g = _relative(series)
+    g = _common.relative_moduli(series)
     extra = [
         f"poisson = {nu!r}",
         f"bulk = {bulk}",
-        BULK_TEXT[bulk],
+        _common.BULK_TEXT[bulk],
         "*ELASTIC holds the INSTANTANEOUS modulus E0 and nu (MODULI=INSTANTANEOUS: the default,",
         "  LONG TERM, would read E0 as E(inf)); *VISCOELASTIC lines: g_i = E_i/E0, k_i, tau_i [s].",
         f"long-term ratio 1 - sum(g_i) = {series.g_inf!r}",
     ]
-    lines = ["** " + s for s in _header(series, "ABAQUS", extra, provenance)]
+    lines = ["** " + s for s in _common.header(series, "ABAQUS", extra, provenance)]
     if material is not None:
         lines.append(f"*MATERIAL, NAME={material}")
     lines.append("*ELASTIC, MODULI=INSTANTANEOUS")
-    lines.append(f" {_num(series.E0)}, {_num(nu)}")
+    lines.append(f" {_common.num(series.E0)}, {_common.num(nu)}")
     lines.append("*VISCOELASTIC, TIME=PRONY")
     for gi, ti in zip(g, series.tau, strict=True):
         ki = gi if bulk == "same" else 0.0
-        lines.append(f" {_num(gi)}, {_num(ki)}, {_num(ti)}")
-    return _finish("\n".join(lines) + "\n", path)
+        lines.append(f" {_common.num(gi)}, {_common.num(ki)}, {_common.num(ti)}")
+    return _common.finish("\n".join(lines) + "\n", path)
 
 
 def _keyword(text: str) -> tuple[str, dict[str, str]]:
@@ -226,7 +203,7 @@ def read(text: str, *, path: str | os.PathLike | None = None,
     if len(el_data) != 1 or len(el_data[0][1]) < 2:
         raise LoaderError(path, "*ELASTIC needs one data line 'E, nu'", line=el_line)
     lineno, items = el_data[0]
-    E_el = _float(items[0], path, lineno, "Young's modulus")
+    E_el = _common.parse_float(items[0], path, lineno, "Young's modulus")
 
     vi_line, _, vi_params, vi_data = visco[0]
     if vi_params.get("TIME") != "PRONY":
@@ -238,9 +215,9 @@ def read(text: str, *, path: str | os.PathLike | None = None,
         if len(items) != 3:
             raise LoaderError(path, "a TIME=PRONY data line has three items 'g_i, k_i, tau_i'",
                               line=lineno, found=", ".join(items))
-        g.append(_float(items[0], path, lineno, "g_i"))
-        _float(items[1], path, lineno, "k_i")
-        tau.append(_float(items[2], path, lineno, "tau_i"))
+        g.append(_common.parse_float(items[0], path, lineno, "g_i"))
+        _common.parse_float(items[1], path, lineno, "k_i")
+        tau.append(_common.parse_float(items[2], path, lineno, "tau_i"))
     if not g:
         raise LoaderError(path, "*VISCOELASTIC has no data lines", line=vi_line)
 
@@ -252,6 +229,7 @@ def read(text: str, *, path: str | os.PathLike | None = None,
             raise LoaderError(path, "MODULI=LONG TERM with sum(g_i) = 1 has no instantaneous "
                               "modulus", line=el_line)
         E0 = E_el / rest
-    E_inf = _long_term(E0, g, path, vi_line)
-    return _series_from_header(_header_values(comments), path, E=[gi * E0 for gi in g],
-                               tau=tau, E_inf=E_inf, temperature=temperature)
+    E_inf = _common.long_term(E0, g, path, vi_line)
+    return _common.series_from_header(
+        _common.header_values(comments), path, E=[gi * E0 for gi in g], tau=tau,
+        E_inf=E_inf, temperature=temperature)

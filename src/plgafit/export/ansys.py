@@ -55,19 +55,7 @@ from __future__ import annotations
 import os
 
 from plgafit.errors import LoaderError, UsageError
-from plgafit.export import (
-    BULK_TEXT,
-    _check_bulk,
-    _check_poisson,
-    _finish,
-    _float,
-    _header,
-    _header_values,
-    _long_term,
-    _num,
-    _series_from_header,
-)
-from plgafit.export.abaqus import _relative
+from plgafit.export import _common
 from plgafit.models.prony import PronySeries
 
 __all__ = ["MAX_TERMS", "read", "write"]
@@ -80,7 +68,7 @@ def _table(mat: int, tbopt: str, g: list[float], tau: tuple[float, ...]) -> list
     lines = [f"TB,PRONY,{mat},1,{len(g)},{tbopt}"]
     values = [v for pair in zip(g, tau, strict=True) for v in pair]
     for start in range(0, len(values), 6):
-        chunk = ",".join(_num(v) for v in values[start:start + 6])
+        chunk = ",".join(_common.num(v) for v in values[start:start + 6])
         lines.append(f"TBDATA,{start + 1},{chunk}")
     return lines
 
@@ -116,28 +104,28 @@ def write(
     str
         The command text.
     """
-    nu = _check_poisson(poisson)
-    bulk = _check_bulk(bulk)
+    nu = _common.check_poisson(poisson)
+    bulk = _common.check_bulk(bulk)
     if not (isinstance(mat, int) and 0 < mat < 100_000):
         raise UsageError(f"mat must be an integer 1..99999; got {mat!r}")
     if series.n_terms > MAX_TERMS:
         raise UsageError(f"TB,PRONY takes at most {MAX_TERMS} pairs; got {series.n_terms}")
-    g = _relative(series)
+    g = _common.relative_moduli(series)
     extra = [
         f"poisson = {nu!r}",
         f"bulk = {bulk}",
-        BULK_TEXT[bulk],
+        _common.BULK_TEXT[bulk],
         "MP,EX is the INSTANTANEOUS modulus E0; TBDATA pairs are (a_i = E_i/E0, tau_i [s]).",
         f"long-term ratio a_inf = 1 - sum(a_i) = {series.g_inf!r}",
         "Read inside /PREP7. No TBTEMP, no TB,SHIFT.",
     ]
-    lines = ["! " + s for s in _header(series, "ANSYS APDL", extra, provenance)]
-    lines.append(f"MP,EX,{mat},{_num(series.E0)}")
-    lines.append(f"MP,PRXY,{mat},{_num(nu)}")
+    lines = ["! " + s for s in _common.header(series, "ANSYS APDL", extra, provenance)]
+    lines.append(f"MP,EX,{mat},{_common.num(series.E0)}")
+    lines.append(f"MP,PRXY,{mat},{_common.num(nu)}")
     lines.extend(_table(mat, "SHEAR", g, series.tau))
     if bulk == "same":
         lines.extend(_table(mat, "BULK", g, series.tau))
-    return _finish("\n".join(lines) + "\n", path)
+    return _common.finish("\n".join(lines) + "\n", path)
 
 
 def read(text: str, *, path: str | os.PathLike | None = None,
@@ -181,18 +169,18 @@ def read(text: str, *, path: str | os.PathLike | None = None,
         if cmd == "MP":
             if len(fields) < 4:
                 raise LoaderError(path, "MP needs 'MP,Lab,MAT,C0'", line=lineno, found=raw)
-            m = int(_float(fields[2] or "1", path, lineno, "MAT"))
-            mp[(m, fields[1].upper())] = _float(fields[3], path, lineno, fields[1])
+            m = int(_common.parse_float(fields[2] or "1", path, lineno, "MAT"))
+            mp[(m, fields[1].upper())] = _common.parse_float(fields[3], path, lineno, fields[1])
         elif cmd == "TB":
             if len(fields) < 6 or fields[1].upper() != "PRONY":
                 raise LoaderError(path, "only TB,PRONY,MAT,NTEMP,NPTS,TBOPT is understood",
                                   line=lineno, found=raw)
-            m = int(_float(fields[2] or "1", path, lineno, "MATID"))
-            ntemp = int(_float(fields[3] or "1", path, lineno, "NTEMP"))
+            m = int(_common.parse_float(fields[2] or "1", path, lineno, "MATID"))
+            ntemp = int(_common.parse_float(fields[3] or "1", path, lineno, "NTEMP"))
             if ntemp != 1:
                 raise LoaderError(path, "only one temperature per table is supported",
                                   line=lineno, found=ntemp)
-            npts = int(_float(fields[4] or "1", path, lineno, "NPTS"))
+            npts = int(_common.parse_float(fields[4] or "1", path, lineno, "NPTS"))
             tbopt = fields[5].upper()
             if tbopt not in ("SHEAR", "BULK"):
                 raise LoaderError(path, "TBOPT must be SHEAR or BULK", line=lineno, found=tbopt)
@@ -201,11 +189,12 @@ def read(text: str, *, path: str | os.PathLike | None = None,
         elif cmd == "TBDATA":
             if current is None:
                 raise LoaderError(path, "TBDATA before TB", line=lineno)
-            start = int(_float(fields[1], path, lineno, "STLOC")) if fields[1] else (
+            start = int(_common.parse_float(fields[1], path, lineno, "STLOC")) if fields[1] else (
                 max(current["values"], default=0) + 1)
             for k, f in enumerate(fields[2:8]):
                 if f:
-                    current["values"][start + k] = _float(f, path, lineno, "TBDATA constant")
+                    current["values"][start + k] = _common.parse_float(f, path, lineno,
+                                                                       "TBDATA constant")
         elif cmd == "TBTEMP":
             raise LoaderError(path, "temperature-dependent tables are not supported",
                               line=lineno, found=raw)
@@ -238,6 +227,7 @@ def read(text: str, *, path: str | os.PathLike | None = None,
         if tau_k != tau:
             raise LoaderError(path, "BULK relaxation times differ from SHEAR; a uniaxial "
                               "series cannot be formed", line=tables[(mat, "BULK")]["line"])
-    E_inf = _long_term(E0, g, path, tables[(mat, "SHEAR")]["line"])
-    return _series_from_header(_header_values(comments), path, E=[gi * E0 for gi in g],
-                               tau=tau, E_inf=E_inf, temperature=temperature)
+    E_inf = _common.long_term(E0, g, path, tables[(mat, "SHEAR")]["line"])
+    return _common.series_from_header(
+        _common.header_values(comments), path, E=[gi * E0 for gi in g], tau=tau,
+        E_inf=E_inf, temperature=temperature)

@@ -60,16 +60,7 @@ import math
 import os
 
 from plgafit.errors import LoaderError, UsageError
-from plgafit.export import (
-    BULK_TEXT,
-    _check_bulk,
-    _check_poisson,
-    _finish,
-    _float,
-    _header,
-    _header_values,
-    _series_from_header,
-)
+from plgafit.export import _common
 from plgafit.models.prony import PronySeries
 
 __all__ = ["KEYWORD", "MAX_CARDS", "field", "read", "write"]
@@ -176,8 +167,8 @@ def write(
     str
         The keyword text.
     """
-    nu = _check_poisson(poisson)
-    bulk = _check_bulk(bulk)
+    nu = _common.check_poisson(poisson)
+    bulk = _common.check_bulk(bulk)
     width = 20 if long else 10
     if not (isinstance(mid, int) and mid > 0):
         raise UsageError(f"mid must be a positive integer; got {mid!r}")
@@ -198,7 +189,7 @@ def write(
         "units: SI - kg, m, s, Pa (consistent set; RO in kg/m^3)",
         f"poisson = {nu!r}",
         f"bulk = {bulk}",
-        BULK_TEXT[bulk],
+        _common.BULK_TEXT[bulk],
         "Values: BULK is K0 = E0/(3(1-2nu)); GI = E_i/(2(1+nu)); BETAI = 1/tau_i [1/s]; "
         "E_inf -> GI with BETAI = 0.",
         f"Layout: {width}-column fields "
@@ -207,7 +198,7 @@ def write(
                  "left BLANK: the paper gives no density; set RO before running."),
         "TREF, A, B blank: no shift function.",
     ]
-    lines = ["$ " + s for s in _header(series, "LS-DYNA", extra, provenance)]
+    lines = ["$ " + s for s in _common.header(series, "LS-DYNA", extra, provenance)]
     keyword = KEYWORD + ("_TITLE" if title is not None else "") + ("+" if long else "")
     lines.append(keyword)
     if title is not None:
@@ -226,7 +217,7 @@ def write(
         else:
             row = [E / shear, beta, None, None]
         lines.append(_card(row, width))
-    return _finish("\n".join(lines) + "\n", path)
+    return _common.finish("\n".join(lines) + "\n", path)
 
 
 def _fields(line: str, width: int, n: int, path, lineno: int) -> list[str]:
@@ -299,15 +290,15 @@ def read(text: str, *, path: str | os.PathLike | None = None,
     c1 = dict(zip(_CARD1, _fields(raw, width, 8, path, lineno), strict=True))
     if not c1["bulk"]:
         raise LoaderError(path, "BULK is blank", line=lineno)
-    K0 = _float(c1["bulk"], path, lineno, "BULK")
+    K0 = _common.parse_float(c1["bulk"], path, lineno, "BULK")
     for key in ("a", "b"):
-        if c1[key] and _float(c1[key], path, lineno, key.upper()) != 0.0:
+        if c1[key] and _common.parse_float(c1[key], path, lineno, key.upper()) != 0.0:
             raise LoaderError(path, "a shift function (A, B) is given; this series is exact "
                               "at one temperature and the material is not "
                               "thermorheologically simple", line=lineno, found=c1[key])
     lineno, raw = cards[1]
     c2 = dict(zip(_CARD2, _fields(raw, width, 8, path, lineno), strict=True))
-    if c2["lcid"] and _float(c2["lcid"], path, lineno, "LCID") != 0.0:
+    if c2["lcid"] and _common.parse_float(c2["lcid"], path, lineno, "LCID") != 0.0:
         raise LoaderError(path, "LCID is set: the Prony terms come from a load-curve fit, not "
                           "from GI cards", line=lineno, found=c2["lcid"])
 
@@ -318,8 +309,8 @@ def read(text: str, *, path: str | os.PathLike | None = None,
         c3 = dict(zip(_CARD3, _fields(raw, width, 4, path, lineno), strict=True))
         if not c3["gi"]:
             continue
-        gi = _float(c3["gi"], path, lineno, "GI")
-        beta = _float(c3["betai"] or "0", path, lineno, "BETAI")
+        gi = _common.parse_float(c3["gi"], path, lineno, "GI")
+        beta = _common.parse_float(c3["betai"] or "0", path, lineno, "BETAI")
         if beta < 0.0:
             raise LoaderError(path, "BETAI must be >= 0", line=lineno, found=beta)
         if beta == 0.0:
@@ -334,5 +325,6 @@ def read(text: str, *, path: str | os.PathLike | None = None,
         raise LoaderError(path, "BULK and the sum of GI must be positive", line=cards[0][0])
     nu = (3.0 * K0 - 2.0 * G0) / (2.0 * (3.0 * K0 + G0))
     shear = 2.0 * (1.0 + nu)
-    return _series_from_header(_header_values(comments), path, E=[gi * shear for gi in G],
-                               tau=tau, E_inf=G_inf * shear, temperature=temperature)
+    return _common.series_from_header(
+        _common.header_values(comments), path, E=[gi * shear for gi in G], tau=tau,
+        E_inf=G_inf * shear, temperature=temperature)

@@ -44,15 +44,7 @@ from types import SimpleNamespace
 
 from plgafit import __version__
 from plgafit.errors import LoaderError
-from plgafit.export import (
-    _finish,
-    _float,
-    _header,
-    _header_values,
-    _num,
-    _series_from_header,
-    _validity,
-)
+from plgafit.export import _common
 from plgafit.models.prony import PronySeries
 from plgafit.units import parse_unit
 
@@ -81,14 +73,14 @@ def write_csv(series: PronySeries, path: str | os.PathLike | None = None, *,
     str
         The CSV text.
     """
-    lines = ["# " + s for s in _header(series, "CSV", ["columns: " + ", ".join(_COLUMNS)],
+    lines = ["# " + s for s in _common.header(series, "CSV", ["columns: " + ", ".join(_COLUMNS)],
                                        provenance)]
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(_COLUMNS)
     for i, (E, tau, g) in enumerate(zip(series.E, series.tau, series.g, strict=True), start=1):
-        w.writerow([i, _num(E), _num(tau), _num(g)])
-    return _finish("\n".join(lines) + "\n" + buf.getvalue(), path)
+        w.writerow([i, _common.num(E), _common.num(tau), _common.num(g)])
+    return _common.finish("\n".join(lines) + "\n" + buf.getvalue(), path)
 
 
 def read_csv(text: str, *, path: str | os.PathLike | None = None,
@@ -112,11 +104,11 @@ def read_csv(text: str, *, path: str | os.PathLike | None = None,
     if not rows or [c.strip() for c in rows[0][1]] != _COLUMNS:
         raise LoaderError(path, "unexpected column header", line=rows[0][0] if rows else None,
                           found=rows[0][1] if rows else None, expected=",".join(_COLUMNS))
-    values = _header_values(comments)
+    values = _common.header_values(comments)
     if "E_inf_Pa" not in values:
         raise LoaderError(path, "no 'E_inf_Pa = ...' header line")
     lineno, s = values["E_inf_Pa"]
-    E_inf = _float(s, path, lineno, "E_inf")
+    E_inf = _common.parse_float(s, path, lineno, "E_inf")
     E: list[float] = []
     tau: list[float] = []
     g: list[tuple[int, float]] = []
@@ -124,15 +116,16 @@ def read_csv(text: str, *, path: str | os.PathLike | None = None,
         if len(row) != len(_COLUMNS):
             raise LoaderError(path, f"a row has {len(_COLUMNS)} fields", line=lineno,
                               found=len(row))
-        E.append(_float(row[1], path, lineno, "E_i"))
-        tau.append(_float(row[2], path, lineno, "tau_i"))
-        g.append((lineno, _float(row[3], path, lineno, "g_i")))
+        E.append(_common.parse_float(row[1], path, lineno, "E_i"))
+        tau.append(_common.parse_float(row[2], path, lineno, "tau_i"))
+        g.append((lineno, _common.parse_float(row[3], path, lineno, "g_i")))
     E0 = math.fsum((E_inf, *E))
     for (lineno, gi), Ei in zip(g, E, strict=True):
         if abs(gi - Ei / E0) > 1e-12 * max(gi, 1e-300) + 1e-300:
             raise LoaderError(path, "g_i is not E_i/E0", line=lineno, found=gi,
                               expected=repr(Ei / E0))
-    return _series_from_header(values, path, E=E, tau=tau, E_inf=E_inf, temperature=temperature)
+    return _common.series_from_header(values, path, E=E, tau=tau, E_inf=E_inf,
+                                      temperature=temperature)
 
 
 def _quantity(value: float, unit: str) -> dict:
@@ -159,7 +152,7 @@ def write_json(series: PronySeries, path: str | os.PathLike | None = None, *,
     str
         The JSON text (ending with a newline).
     """
-    notes = [" ".join(_validity(series))]
+    notes = [" ".join(_common.validity(series))]
     doc = {
         "format": _FORMAT,
         "schema_version": SCHEMA_VERSION,
@@ -177,7 +170,7 @@ def write_json(series: PronySeries, path: str | os.PathLike | None = None, *,
         "note": series.note,
         "provenance": {str(k): str(v) for k, v in (provenance or {}).items()},
     }
-    return _finish(json.dumps(doc, indent=indent, allow_nan=False) + "\n", path)
+    return _common.finish(json.dumps(doc, indent=indent, allow_nan=False) + "\n", path)
 
 
 def _si(node, where: str, dimension: str, path) -> float:

@@ -1,0 +1,194 @@
+"""What every Prony-series export shares: numbers, headers, checks of the options, read-back.
+
+The conventions of :mod:`plgafit.export` (17 significant digits, a header stating where the
+series is exact, atomic writes) are written once here; each format module calls them.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import textwrap
+from collections.abc import Iterable, Mapping
+
+from plgafit import __version__
+from plgafit.atomic import MARKER, write_text_atomic
+from plgafit.constants import ZERO_CELSIUS
+from plgafit.errors import LoaderError, UsageError
+from plgafit.models.prony import PronySeries
+
+#: Relative resolution below which a long-term modulus E_inf = E0 (1 − Σ g_i) recomputed from
+#: printed relative moduli is taken as zero: 17 printed digits leave |1 − Σ g_i| ~ 1e-16 for
+#: E_inf = 0, far below this; a genuine E_inf of 1e-12 E0 (~2 mPa for PLGA) has no meaning.
+E_INF_RESOLUTION = 1e-12
+
+
+def num(x: float) -> str:
+    """A float with 17 significant digits (exact round trip), e.g. ``1.6000000000000000e+09``."""
+    return f"{float(x):.16e}"
+
+
+def _atomic_write(path: str | os.PathLike, text: str) -> None:
+    """Write ``text`` to ``path`` atomically (:mod:`plgafit.atomic`)."""
+    write_text_atomic(path, text)
+
+
+def finish(text: str, path: str | os.PathLike | None) -> str:
+    if path is not None:
+        _atomic_write(path, text)
+    return text
+
+
+def check_poisson(poisson: float) -> float:
+    nu = float(poisson)
+    if not (math.isfinite(nu) and -1.0 < nu < 0.5):
+        raise UsageError(
+            f"poisson must satisfy -1 < nu < 0.5 (finite bulk modulus); got {poisson!r}")
+    return nu
+
+
+def check_bulk(bulk: str) -> str:
+    if bulk not in ("same", "elastic"):
+        raise UsageError(f"bulk must be 'same' (k_i = g_i) or 'elastic' (k_i = 0); got {bulk!r}")
+    return bulk
+
+
+_KEY_VALUE = re.compile(r"^[A-Za-z_][\w.]* = ")
+
+BULK_TEXT = {
+    "same": (
+        "Assumption: shear and bulk moduli relax alike (k_i = g_i), so nu is constant and the "
+        "uniaxial E(t) = E0 g_R(t) exactly."
+    ),
+    "elastic": (
+        "Assumption: only shear relaxes (k_i = 0, K constant = K0), so the film keeps its "
+        "volume; the uniaxial relaxation then departs from E(t) = E0 g_R(t) by at most "
+        "(1-2nu)/(2(1+nu)) relative."
+    ),
+}
+
+
+def validity(series: PronySeries) -> list[str]:
+    """The statement of where the series is exact, in every export."""
+    T = series.temperature
+    return [
+        f"EXACT ONLY AT T = {T:.2f} K ({T - ZERO_CELSIUS:.2f} degC).",
+        "PLGA is NOT thermorheologically simple (tau_s and tau_m have different",
+        "activation energies): no shift function is written, and any shift function",
+        "(WLF, Arrhenius, TRS) applied to this series is an approximation away from",
+        "this temperature.",
+    ]
+
+
+def _wrap(lines: Iterable[str]) -> list[str]:
+    """Wrap prose to 76 columns (LS-DYNA reads 80); ``key = value`` lines are kept whole."""
+    out: list[str] = []
+    for line in lines:
+        if _KEY_VALUE.match(line) or len(line) <= 76:
+            out.append(line)
+        else:
+            first = "  " if line.startswith("  ") else ""
+            out.extend(textwrap.wrap(line.strip(), 76, initial_indent=first,
+                                     subsequent_indent="  "))
+    return out
+
+
+def header(series: PronySeries, fmt: str, extra: Iterable[str] = (),
+            provenance: Mapping[str, object] | None = None) -> list[str]:
+    """The header lines every export carries (without the comment prefix)."""
+    lines = [
+        f"Prony series export ({fmt}), {MARKER} {__version__}",
+        "Generalized Maxwell (Prony) series E(t) = E_inf + sum_i E_i exp(-t/tau_i),",
+        "  (paper Eq. 13 expanded exactly; Fig. 8b; PHYSICS.md s.1). SI: Pa, s, K.",
+        f"temperature_K = {series.temperature!r}",
+        *("  " + s for s in validity(series)),
+        f"E0_Pa = {series.E0!r}",
+        f"E_inf_Pa = {series.E_inf!r}",
+        *([f"shear_viscosity_Pa_s = {series.shear_viscosity!r}",
+           "  = integral of G(t) = E(t)/3 dt = sum(E_i tau_i)/3 (nu -> 0.5): the mu of "
+           "plgafit's healing levels"] if series.E_inf == 0.0 else
+          ["E_inf > 0: a solid, whose healing stops where E_inf balances the capillary "
+           "stress"]),
+        f"n_terms = {series.n_terms}",
+        f"note = {json.dumps(series.note)}",
+    ]
+    for key, value in (provenance or {}).items():
+        if not str(key).isidentifier():
+            raise UsageError(f"provenance keys must be identifiers; got {key!r}")
+        lines.append(f"provenance.{key} = {json.dumps(str(value))}")
+    lines.extend(extra)
+    return _wrap(lines)
+
+
+def header_values(comment_lines: Iterable[tuple[int, str]]) -> dict[str, tuple[int, str]]:
+    """``key = value`` pairs from comment lines (already stripped of their prefix)."""
+    out: dict[str, tuple[int, str]] = {}
+    for lineno, text in comment_lines:
+        key, sep, value = text.partition(" = ")
+        key = key.strip()
+        if sep and key and " " not in key and key not in out:
+            out[key] = (lineno, value.strip())
+    return out
+
+
+def series_from_header(values: dict[str, tuple[int, str]], path, *, E, tau, E_inf,
+                        temperature: float | None) -> PronySeries:
+    """Build the series read back, taking temperature and note from the header comments."""
+    if temperature is None:
+        if "temperature_K" not in values:
+            raise LoaderError(path, "no 'temperature_K = ...' header line; the series is exact "
+                              "at one temperature only", expected="the header plgafit writes, or "
+                              "read(..., temperature=T)")
+        lineno, text = values["temperature_K"]
+        try:
+            temperature = float(text)
+        except ValueError:
+            raise LoaderError(path, "temperature is not a number", line=lineno, found=text,
+                              expected="kelvin") from None
+    note = ""
+    if "note" in values:
+        lineno, text = values["note"]
+        try:
+            note = json.loads(text)
+        except json.JSONDecodeError:
+            raise LoaderError(path, "note is not a JSON string", line=lineno, found=text) from None
+    try:
+        return PronySeries(E=tuple(E), tau=tuple(tau), E_inf=E_inf, temperature=temperature,
+                           note=str(note))
+    except ValueError as exc:
+        raise LoaderError(path, f"the series read back is invalid: {exc}") from None
+
+
+def long_term(E0: float, g: list[float], path, line: int | None = None) -> float:
+    """E_inf = E0 (1 − Σ g_i), with a residual below the print resolution taken as 0."""
+    rest = 1.0 - math.fsum(g)
+    if abs(rest) <= E_INF_RESOLUTION * max(1, len(g)):
+        return 0.0
+    if rest < 0.0:
+        raise LoaderError(path, "relative moduli sum to more than 1 (negative long-term "
+                          "modulus)", line=line, found=math.fsum(g), expected="sum(g_i) <= 1")
+    return E0 * rest
+
+
+def parse_float(text: str, path, line: int, what: str) -> float:
+    try:
+        x = float(text.strip().replace("D", "e").replace("d", "e"))
+    except ValueError:
+        raise LoaderError(path, f"{what} is not a number", line=line, found=text) from None
+    if not math.isfinite(x):
+        raise LoaderError(path, f"{what} is not finite", line=line, found=text)
+    return x
+
+
+def relative_moduli(series: PronySeries) -> list[float]:
+    """g_i = E_i/E0, nudged by at most a few ulps so that fsum(g) ≤ 1 (Abaqus requires Σg ≤ 1)."""
+    g = list(series.g)
+    excess = math.fsum(g) - 1.0
+    if excess > 0.0:  # only when E_inf = 0 and rounding pushed the sum over 1
+        k = max(range(len(g)), key=g.__getitem__)
+        g[k] -= excess
+        while math.fsum(g) > 1.0:
+            g[k] = math.nextafter(g[k], 0.0)
+    return g
