@@ -111,10 +111,11 @@ def test_read_only_folder_is_named(card, tmp_path, capsys):
 
 
 def test_rerun_with_outputs_inside_the_input_folder_skips_them(data, capsys):
-    argv = ["card", str(data), "-o", str(data / "card.json"), "--plot", str(data / "figs")]
+    argv = ["card", str(data), "-o", str(data / "card.json")]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", PlgafitWarning)
-        assert main(argv) == 0
+        # the first run also leaves its figures in the folder that the second run walks
+        assert main([*argv, "--plot", str(data / "figs")]) == 0
         first = json.loads((data / "card.json").read_text(encoding="utf-8"))
         assert main(argv) == 0  # failed before: the walk read its own card.report.txt
     second = json.loads((data / "card.json").read_text(encoding="utf-8"))

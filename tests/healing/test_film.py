@@ -102,21 +102,29 @@ def test_volume_is_conserved(shallow):
 
 @pytest.fixture(scope="module")
 def fig5a():
-    """The paper's Fig. 5a pore, a0/b0 = 5/14, H0/b0 = 25/7, at n = 16."""
-    return {rho: film.simulate(5.0, 14.0, 50.0, fractions=(0.15, 0.5, 0.85),
-                               resolution=film.Resolution(n=16, rtol=1e-3), fillet=rho)
-            for rho in (0.025, 0.05)}
+    """The paper's Fig. 5a pore, a0/b0 = 5/14, H0/b0 = 25/7, at n = 16, by fillet radius.
+
+    Each run is made when a test first asks for it: the fast tier needs one (16 s here).
+    """
+    runs = {}
+
+    def run(rho):
+        if rho not in runs:
+            runs[rho] = film.simulate(5.0, 14.0, 50.0, fractions=(0.15, 0.5, 0.85),
+                                      resolution=film.Resolution(n=16, rtol=1e-3), fillet=rho)
+        return runs[rho]
+    return run
 
 
 @pytest.mark.slow
 def test_rim_fillet_does_not_matter(fig5a):
-    rel = fig5a[0.05].events / fig5a[0.025].events - 1.0
+    rel = fig5a(0.05).events / fig5a(0.025).events - 1.0
     # HEALING_NUMERICS.md: fillets of 0.025-0.05 a0 move the 15/50/85 % times by < 0.1 %
     assert np.all(np.abs(rel) < 1e-3), rel
 
 
 def test_deep_pore_departs_from_the_small_slope_theory(fig5a):
-    run = fig5a[0.025]
+    run = fig5a(0.025)
     lin = 5.0 * bounded.healing_times_bounded([0.85], 10.0, 10.0, datum="wall")[0]
     # the small-slope theory knows nothing of b0 (PHYSICS.md §3); at b0/a0 = 2.8 the full
     # problem heals about 19 % slower at 85 %: far outside the 1 % of the shallow pore

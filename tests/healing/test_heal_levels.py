@@ -65,11 +65,15 @@ def test_a_ramp_is_the_integral_of_gamma_over_eta(nonlinear):
         assert got == pytest.approx(xi, rel=1e-9)
 
 
-def test_profiles_at_requested_times():
-    law = FlowLaw(gamma_over_eta=1e-12)
-    h = TemperatureHistory.isothermal(330.0)
-    res = heal(FIG9, law, h, fractions=(0.85,), level="nonlinear", rtol=0.01,
-               profiles=[1e6, 4e6])
+@pytest.fixture(scope="module")
+def profiled():
+    """Fig. 9 with profiles asked for, at the default level: auto must leave the table."""
+    return heal(FIG9, FlowLaw(gamma_over_eta=1e-12), TemperatureHistory.isothermal(330.0),
+                fractions=(0.85,), rtol=0.01, profiles=[1e6, 4e6])
+
+
+def test_profiles_at_requested_times(profiled):
+    res = profiled
     assert sorted(res.profiles) == [1e6, 4e6]
     for t, (r, z) in res.profiles.items():
         depth = np.interp(t, res.curve_t, res.curve_depth)
@@ -87,28 +91,31 @@ def test_profiles_at_requested_times():
     assert json.dumps(res.summary())          # JSON-safe, with the profiles
 
 
-def test_profiles_are_refused_by_the_table_and_move_auto_to_nonlinear():
+def test_profiles_are_refused_by_the_table_and_move_auto_to_nonlinear(profiled):
     from plgafit.errors import UsageError
 
     law = FlowLaw(gamma_over_eta=1e-12)
     h = TemperatureHistory.isothermal(330.0)
     with pytest.raises(UsageError, match="no surface profiles"):
         heal(FIG9, law, h, level="table", profiles=[1e6])
-    res = heal(FIG9, law, h, rtol=0.02, profiles=[1e6])    # auto would take the table
-    assert res.level == "nonlinear" and 1e6 in res.profiles
+    # without profiles auto takes the table for this pore at rtol = 0.01 (its error 0.72 %)
+    assert heal(FIG9, law, h, fractions=(0.85,), rtol=0.01).level == "table"
+    assert profiled.level == "nonlinear" and 1e6 in profiled.profiles
 
 
-def test_cli_nonlinear_json_and_plot(tmp_path, capsys):
+def test_cli_profiles_json_and_plot(tmp_path, capsys):
+    # The CLI path of profiles, JSON and the figure, on the cheap linear level: the nonlinear
+    # level's profiles are checked by test_profiles_at_requested_times above.
     from plgafit.cli import main
 
     png = tmp_path / "heal.png"
     assert main(["heal", "--gamma-over-eta", "1e-12", "--volume", "91.6um3", "--aspect",
-                 str(2.5 / 7), "--H0", "25um", "--temperature", "50", "--level", "nonlinear",
+                 str(2.5 / 7), "--H0", "25um", "--temperature", "50", "--level", "linear",
                  "--healed", "0.5,0.85", "--profile-times", "1e6", "--json",
                  "--plot", str(png)]) == 0
     out = json.loads(capsys.readouterr().out)
     e = out[0]
-    assert e["level"] == "nonlinear" and [h["fraction"] for h in e["healing"]] == [0.5, 0.85]
+    assert e["level"] == "linear" and [h["fraction"] for h in e["healing"]] == [0.5, 0.85]
     assert e["profiles"][0]["t_s"] == 1e6
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 

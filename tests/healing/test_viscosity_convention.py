@@ -138,7 +138,7 @@ def test_heal_cli_from_a_card_uses_mu_and_says_so(card, tmp_path, capsys):
     from plgafit.card import write_card
     from plgafit.cli import main
     from plgafit.constants import R
-    from plgafit.healing import film, table
+    from plgafit.healing import table
 
     path = tmp_path / "card.json"
     write_card(card, path)
@@ -159,12 +159,11 @@ def test_heal_cli_from_a_card_uses_mu_and_says_so(card, tmp_path, capsys):
     mu = (v["E_s"]["value"] / (1 / tau_s + 1 / tau_m) + v["E_r"]["value"] * tau_m) / 3
     gamma = card["surface"]["gamma"]["value"]
     assert entry["material"]["viscosity_Pa_s"] == pytest.approx(mu, rel=1e-12)
-    # the level's own τ85: a fresh nonlinear run of this pore (its error 6e-4 at this
-    # resolution), independent of the interpolated table the CLI used
+    # the level's own τ85 (the table's agreement with fresh nonlinear runs is checked by
+    # test_heal_levels and the master-curve tests): the CLI must turn it into a time by
+    # V0^(1/3) μ/γ alone, so to round-off (1e-9 leaves room for the unit parsing of V0)
     g = PoreGeometry.from_volume(91.6e-18, 0.357, 25e-6)
-    run = film.simulate(g.a0, g.b0, g.H0, fractions=(0.85,), resolution=film.resolution_for(1e-2))
-    tau85 = run.events[0] / g.V0 ** (1 / 3)
+    tau85 = float(table.healing_tau(g, [0.85])[0])
     assert entry["level"] == "table"
-    bound = table.load().error + 1e-3   # the table's stated error plus the fresh run's
     h = entry["healing"][0]
-    assert h["t_s"] == pytest.approx(tau85 * g.V0 ** (1 / 3) * mu / gamma, rel=bound)
+    assert h["t_s"] == pytest.approx(tau85 * g.V0 ** (1 / 3) * mu / gamma, rel=1e-9)
