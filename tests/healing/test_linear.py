@@ -1,4 +1,5 @@
-"""Small-slope theory of a healing surface pore (plgafit.healing.linear; PHYSICS.md §3).
+"""Small-slope theory of a healing surface pore (plgafit.healing.linear, .profiles and
+.viscoelastic; PHYSICS.md §3).
 
 Reference values come from exact results (the deep-film half-ellipsoid D = 1 − p arctan(1/p)),
 from independent adaptive quadrature (QUADPACK) of the defining Hankel integrals, from
@@ -19,6 +20,8 @@ from scipy import integrate, optimize, special
 from plgafit.constants import R
 from plgafit.errors import PlgafitError, UsageError
 from plgafit.healing import linear as L
+from plgafit.healing import profiles
+from plgafit.healing import viscoelastic as VE
 from plgafit.models.prony import PronySeries
 
 
@@ -258,14 +261,14 @@ def test_sampled_half_ellipsoid_reproduces_closed_form_transform():
     # O(n^-3/2) for uniform samples (measured 8.2e-4, 1.0e-4, 1.3e-5 at n = 50, 200, 800) and
     # O(n^-2) for samples r = sin θ clustered at the rim (5.2e-6 at n = 200). The bounds are
     # 1.5× those scalings.
-    E = L.HalfEllipsoid()
+    E = profiles.HalfEllipsoid()
     k = np.linspace(0, 30, 301)
     for n, bound in ((50, 1.3e-3), (200, 1.6e-4), (800, 2.0e-5)):
         r = np.linspace(0, 1, n)
-        S = L.SampledProfile(r, np.sqrt(1 - r * r))
+        S = profiles.SampledProfile(r, np.sqrt(1 - r * r))
         assert np.max(np.abs(S.hankel(k) - E.hankel(k))) < bound
     th = np.linspace(0, np.pi / 2, 200)
-    S = L.SampledProfile(np.sin(th), np.cos(th))
+    S = profiles.SampledProfile(np.sin(th), np.cos(th))
     assert np.max(np.abs(S.hankel(k) - E.hankel(k))) < 8e-6
     # and so the sampled pore heals like the ellipsoid to the same order (D error 3e-6 at
     # n = 200 clustered; bound 1e-5)
@@ -279,7 +282,7 @@ def test_sampled_transform_is_exact_for_the_interpolant():
     # interpolant itself (breakpoints given): both exact, so atol 1e-14 (quad's accuracy).
     r = np.array([0, 0.3, 0.7, 1.0, 1.5, 2.0])
     w = np.array([1, 0.9, 0.5, -0.1, -0.05, 0.0])
-    S = L.SampledProfile(r, w)
+    S = profiles.SampledProfile(r, w)
     for k in (0.0, 0.01, 1.0, 7.0, 40.0):
         ref, _ = integrate.quad(lambda x, k=k: S(x) * special.j0(k * x) * x, 0, 2,
                                 points=r[1:-1], limit=500, epsabs=1e-15, epsrel=1e-13)
@@ -292,7 +295,7 @@ def test_sampled_transform_is_exact_for_the_interpolant():
 
 def test_gaussian_lip_transform():
     # Closed form against QUADPACK (atol 1e-14, quad's accuracy); lip = 1 has zero volume.
-    G = L.GaussianPit(lip=1.0)
+    G = profiles.GaussianPit(lip=1.0)
     for k in (0.01, 1.0, 3.0, 7.0):
         ref, _ = integrate.quad(lambda x, k=k: G(x) * special.j0(k * x) * x, 0, 12,
                                 limit=500, epsabs=1e-15, epsrel=1e-13)
@@ -302,7 +305,7 @@ def test_gaussian_lip_transform():
 
 
 def test_lip_profile_heals_and_unreachable_fractions_raise():
-    G = L.GaussianPit(lip=1.0)
+    G = profiles.GaussianPit(lip=1.0)
     t = L.healing_times([0.5, 0.85, 0.99], profile=G)
     assert np.all(np.diff(t) > 0)
     np.testing.assert_allclose(L.depth_ratio(t, profile=G), [0.5, 0.15, 0.01], atol=1e-12)
@@ -312,7 +315,7 @@ def test_lip_profile_heals_and_unreachable_fractions_raise():
         L.healing_times(1.0, profile=G)
     # With more volume in the lip than in the pit the axis overshoots above the surface
     # (min D ≈ −0.017): 100 % and 101 % are reached, 150 % is not.
-    G2 = L.GaussianPit(lip=1.5)
+    G2 = profiles.GaussianPit(lip=1.5)
     t2 = L.healing_times([0.85, 1.0, 1.01], profile=G2)
     np.testing.assert_allclose(L.depth_ratio(t2, profile=G2), [0.15, 0.0, -0.01], atol=1e-12)
     with pytest.raises(PlgafitError, match="smallest value"):
@@ -324,16 +327,16 @@ def test_sampled_lip_profile_matches_closed_form(h):
     # A sampled copy of the Gaussian lip goes through the other code path (exact
     # piecewise-linear deep axis + correction) and must agree to the interpolation error at
     # the axis, Δr² |w''(0)|/8 = (3e-3)²·4/8 = 4.5e-6.
-    G = L.GaussianPit(lip=1.0)
+    G = profiles.GaussianPit(lip=1.0)
     r = np.linspace(0, 6, 2001)
-    S = L.SampledProfile(r, G(r))
+    S = profiles.SampledProfile(r, G(r))
     tau = np.array([0.01, 0.1, 1.0, 10.0, 100.0])
     np.testing.assert_allclose(L.depth_ratio(tau, h, profile=S),
                                L.depth_ratio(tau, h, profile=G), atol=5e-6)
 
 
 def test_surface_profile_of_the_ellipsoid():
-    E = L.HalfEllipsoid()
+    E = profiles.HalfEllipsoid()
     r = np.linspace(0, 4, 9)
     np.testing.assert_array_equal(L.surface_profile(r, 0.0, 2.0), E(r))
     h = 2.0
@@ -358,27 +361,27 @@ def test_surface_profile_of_a_sampled_pore():
     # Direct inversion of a sampled ellipsoid (sin θ clustered, n = 400) against the
     # ellipsoid's split solution: sampling error O(n⁻²) ≈ 1.4e-6 measured; bound 5e-6.
     th = np.linspace(0, np.pi / 2, 400)
-    S = L.SampledProfile(np.sin(th), np.cos(th))
+    S = profiles.SampledProfile(np.sin(th), np.cos(th))
     r = np.linspace(0, 4, 9)
     tau = [0.5, 2.0]
     np.testing.assert_allclose(L.surface_profile(r, tau, 2.0, profile=S),
                                L.surface_profile(r, tau, 2.0), atol=5e-6)
-    G = L.GaussianPit(lip=1.0)
+    G = profiles.GaussianPit(lip=1.0)
     np.testing.assert_allclose(L.surface_profile(r, 0.0, profile=G), G(r), atol=0)
 
 
 def test_sampled_profile_validation():
     with pytest.raises(UsageError, match="axis"):
-        L.SampledProfile([0.1, 1.0], [1.0, 0.0])
+        profiles.SampledProfile([0.1, 1.0], [1.0, 0.0])
     with pytest.raises(UsageError, match="increase"):
-        L.SampledProfile([0.0, 1.0, 1.0], [1.0, 0.5, 0.0])
+        profiles.SampledProfile([0.0, 1.0, 1.0], [1.0, 0.5, 0.0])
     with pytest.raises(UsageError, match="flat surface"):
-        L.SampledProfile([0.0, 1.0], [1.0, 0.5])
+        profiles.SampledProfile([0.0, 1.0], [1.0, 0.5])
     with pytest.raises(UsageError, match="axis depth"):
-        L.SampledProfile([0.0, 1.0], [-1.0, 0.0])
-    S = L.SampledProfile.from_heights([0.0, 0.5, 1.0], [3.0, 3.5, 4.0])
+        profiles.SampledProfile([0.0, 1.0], [-1.0, 0.0])
+    S = profiles.SampledProfile.from_heights([0.0, 0.5, 1.0], [3.0, 3.5, 4.0])
     np.testing.assert_array_equal(S.w, [1.0, 0.5, 0.0])
-    assert S == L.SampledProfile([0.0, 0.5, 1.0], [1.0, 0.5, 0.0])
+    assert S == profiles.SampledProfile([0.0, 0.5, 1.0], [1.0, 0.5, 0.0])
 
 
 # ----------------------------------------------------------------------------- viscoelastic
@@ -415,12 +418,12 @@ def test_mode_amplitude_matches_direct_ode_integration():
         sol = integrate.solve_ivp(rhs, (0, t_out[-1]), y0, method="Radau", t_eval=t_out,
                                   rtol=1e-11, atol=1e-14)
         A_ode = 1 - sol.y[-1]
-        A = L.viscoelastic_mode_amplitude(t_out, c, s)[:, 0]
+        A = VE.viscoelastic_mode_amplitude(t_out, c, s)[:, 0]
         np.testing.assert_allclose(A, A_ode, atol=1e-9)
         # t = 0+: the glassy response G0/(G0 + c); t → ∞: the elastic equilibrium
-        assert L.viscoelastic_mode_amplitude(1e-12, c, s)[0] == pytest.approx(
+        assert VE.viscoelastic_mode_amplitude(1e-12, c, s)[0] == pytest.approx(
             G0 / (G0 + c), rel=1e-9)
-        assert L.viscoelastic_mode_amplitude(1e7, c, s)[0] == pytest.approx(
+        assert VE.viscoelastic_mode_amplitude(1e7, c, s)[0] == pytest.approx(
             G_inf / (G_inf + c), rel=1e-13)
 
 
@@ -433,7 +436,7 @@ def test_single_maxwell_mode_is_exact():
     G = E / 3
     c = np.array([1.0, 1e3, 1e6, 1e8])
     t = np.array([0.0, 1e-3, 1.0, 100.0])
-    A = L.viscoelastic_mode_amplitude(t, c, s)
+    A = VE.viscoelastic_mode_amplitude(t, c, s)
     ref = G / (G + c) * np.exp(-np.outer(t, c) / (G * tau * (1 + c / G)))
     ref[0] = 1.0
     np.testing.assert_allclose(A, ref, rtol=1e-13, atol=1e-300)
@@ -452,10 +455,10 @@ def test_maxwell_film_reduces_to_viscous(E, shear_factor):
     s = PronySeries(E=(E,), tau=(eta / G,), temperature=300.0)
     t_ref = eta * A0 / GAMMA
     tau = np.array([0.1, 0.5, 0.85796, 2.57242, 10.0, 100.0])
-    D = L.viscoelastic_depth_ratio(tau * t_ref, s, GAMMA, A0, H0, shear_factor=shear_factor)
+    D = VE.viscoelastic_depth_ratio(tau * t_ref, s, GAMMA, A0, H0, shear_factor=shear_factor)
     bound = GAMMA / (A0 * G)
     np.testing.assert_allclose(D, L.depth_ratio(tau, H0 / A0), atol=bound)
-    t85 = L.viscoelastic_healing_times(0.85, s, GAMMA, A0, H0, shear_factor=shear_factor)[0]
+    t85 = VE.viscoelastic_healing_times(0.85, s, GAMMA, A0, H0, shear_factor=shear_factor)[0]
     assert t85 / t_ref == pytest.approx(L.healing_times(0.85, H0 / A0)[0], rel=bound)
 
 
@@ -477,24 +480,24 @@ def test_plateau_value_equals_elastic_equilibrium():
         tail_s, _ = integrate.quad(lambda k: P(k) / k**2, 200, np.inf, weight="sin", wvar=1)
         tail_c, _ = integrate.quad(lambda k: P(k) / k, 200, np.inf, weight="cos", wvar=1)
         ref = head + tail_s - tail_c
-        plateau = L.viscoelastic_plateau(s, GAMMA, A0, H)
+        plateau = VE.viscoelastic_plateau(s, GAMMA, A0, H)
         assert plateau == pytest.approx(ref, abs=1e-10)
         # the healing curve levels off there (t = 1e4 τ_m: every transient is gone)
-        D_late = L.viscoelastic_depth_ratio(1e4 * s.tau[1], s, GAMMA, A0, H)
+        D_late = VE.viscoelastic_depth_ratio(1e4 * s.tau[1], s, GAMMA, A0, H)
         assert D_late == pytest.approx(plateau, abs=1e-10)
     # deep film, E∞ ≪ γ/a0: D(∞) → π/(4β) (docstring), to O(ln β/β) relative
     small = _plga_50C(E_inf=1.0)
     b = GAMMA / (2 * A0 * (1.0 / 3))
-    assert L.viscoelastic_plateau(small, GAMMA, A0) == pytest.approx(math.pi / (4 * b),
+    assert VE.viscoelastic_plateau(small, GAMMA, A0) == pytest.approx(math.pi / (4 * b),
                                                                      rel=3 * math.log(b) / b)
 
 
 def test_plateau_above_target_raises():
     s = _plga_50C(E_inf=1e4)  # the "~10 kPa" of a naive FE choice: healing stops near 30 %
-    plateau = L.viscoelastic_plateau(s, GAMMA, A0, H0)
+    plateau = VE.viscoelastic_plateau(s, GAMMA, A0, H0)
     assert plateau > 0.15
     with pytest.raises(PlgafitError, match="long-term modulus"):
-        L.viscoelastic_healing_times(0.85, s, GAMMA, A0, H0)
+        VE.viscoelastic_healing_times(0.85, s, GAMMA, A0, H0)
 
 
 def test_dry_plga_at_50C_viscoelastic_versus_viscous():
@@ -504,12 +507,12 @@ def test_dry_plga_at_50C_viscoelastic_versus_viscous():
     s = _plga_50C()
     eta0 = sum(e * t for e, t in zip(s.E, s.tau, strict=True)) / 3
     t_visc = L.healing_times(0.85, H0 / A0)[0] * eta0 * A0 / GAMMA
-    t_ve = L.viscoelastic_healing_times(0.85, s, GAMMA, A0, H0)[0]
+    t_ve = VE.viscoelastic_healing_times(0.85, s, GAMMA, A0, H0)[0]
     assert 0.005 < t_ve / t_visc - 1 < 0.02
     # the quadrature is converged at the healing time: k_max 1024 → 4096 changes D by < 1e-12
     t = np.array([0.5, 1.0, 2.0]) * t_ve
-    np.testing.assert_allclose(L.viscoelastic_depth_ratio(t, s, GAMMA, A0, H0),
-                               L.viscoelastic_depth_ratio(t, s, GAMMA, A0, H0, k_max=4096),
+    np.testing.assert_allclose(VE.viscoelastic_depth_ratio(t, s, GAMMA, A0, H0),
+                               VE.viscoelastic_depth_ratio(t, s, GAMMA, A0, H0, k_max=4096),
                                atol=1e-12)
 
 
@@ -519,12 +522,12 @@ def test_largest_E_inf_that_leaves_t85_within_a_tenth_of_a_percent():
     # check is self-consistency (that E_inf delays t85 by 0.1 %, half of it by less) and its
     # order of magnitude, πa0G∞/(2γ) ~ 5e-4 ≪ 0.15 on the plateau.
     s = _plga_50C()
-    E_inf = L.max_long_term_modulus(s, GAMMA, A0, H0)
+    E_inf = VE.max_long_term_modulus(s, GAMMA, A0, H0)
     assert E_inf == pytest.approx(11.44, rel=2e-3)
-    t0 = L.viscoelastic_healing_times(0.85, s, GAMMA, A0, H0)[0]
+    t0 = VE.viscoelastic_healing_times(0.85, s, GAMMA, A0, H0)[0]
 
     def delay(E):
-        t = L.viscoelastic_healing_times(0.85, dataclasses.replace(s, E_inf=E), GAMMA, A0, H0)
+        t = VE.viscoelastic_healing_times(0.85, dataclasses.replace(s, E_inf=E), GAMMA, A0, H0)
         return t[0] / t0 - 1
 
     assert delay(E_inf) == pytest.approx(1e-3, rel=1e-6)

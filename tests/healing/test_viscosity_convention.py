@@ -3,8 +3,8 @@
 The integrator's viscous levels use the shear viscosity μ = ∫ G dt = (E_s τ_1 + E_r τ_m)/3 of
 the card's own groups. An FE code fed the exported Prony series with ν → 1/2 computes the same
 μ, plus the elastic response that a viscous level leaves out. The viscoelastic
-(correspondence) path of the linear level is that FE code here: it takes the exported series,
-read back from the ABAQUS file, and nothing else.
+(correspondence) path of the small-slope theory (plgafit.healing.viscoelastic) is that FE code
+here: it takes the exported series, read back from the ABAQUS file, and nothing else.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from plgafit.constants import ZERO_CELSIUS
 from plgafit.errors import PlgafitWarning
 from plgafit.export import read, write
 from plgafit.healing import FlowLaw, PoreGeometry, TemperatureHistory, heal
-from plgafit.healing.linear import viscoelastic_healing_times
+from plgafit.healing.viscoelastic import viscoelastic_healing_times
 from plgafit.pipeline import characterize, prony_at
 from tests.conftest import EXAMPLE
 
@@ -64,7 +64,7 @@ def test_heal_agrees_with_the_viscoelastic_path_fed_the_exported_prony_series(ca
     # measured 1e-5 (the k_max cut of the viscoelastic quadrature); 1e-4 leaves it margin
     assert t_heal == pytest.approx(t_viscous, rel=1e-4)
     elastic = t_fe / t_viscous - 1.0
-    # the elastic delay is positive and of the order c/G_r (module docstring of linear.py);
+    # the elastic delay is positive and of the order c/G_r (viscoelastic_depth_ratio, Notes);
     # measured +0.96 to +0.99 % from 40 to 65 °C
     assert 0.0 < elastic < 0.015
 
@@ -119,7 +119,7 @@ def test_export_with_a_large_E_inf_warns_that_the_pore_never_heals(card, tmp_pat
     _export_with(card, tmp_path, 1e4)
     err = capsys.readouterr().err
     stop = float(re.search(r"stops healing at ([0-9.]+) % of the depth", err).group(1)) / 100
-    # deep-film closed form of the plateau (linear.py, viscoelastic_plateau): D(∞) =
+    # deep-film closed form of the plateau (viscoelastic.py, viscoelastic_plateau): D(∞) =
     # ∫ e^{-u} (1 - βu arctan(1/(βu))) du, β = γ/(2 a0 G∞), G∞ = E_inf/3. H0 = 10 a0 is
     # nearly deep: the finite film moves the plateau by 0.3 %, so 1 % is the bound
     beta = card["surface"]["gamma"]["value"] / (2 * FIG9.a0 * 1e4 / 3)

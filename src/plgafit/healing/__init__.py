@@ -13,8 +13,9 @@ Levels (``level=``):
     The internal spherical void of Eq. 7, exact.
 ``linear``
     Small-slope theory by Hankel transform (:mod:`plgafit.healing.linear`): exact as
-    b0/a0 → 0, for any initial profile; free-slip or no-slip base; an unbounded film, whose
-    far surface stays at H0.
+    b0/a0 → 0, for any initial profile (:mod:`plgafit.healing.profiles`); free-slip or no-slip
+    base; an unbounded film, whose far surface stays at H0. A viscoelastic film, given as a
+    Prony series, heals by the correspondence principle (:mod:`plgafit.healing.viscoelastic`).
 ``nonlinear``
     The full free-boundary problem by an axisymmetric boundary-integral method
     (:mod:`plgafit.healing.film`): any slope for a0/b0 >= 0.3, free-slip substrate, free-slip
