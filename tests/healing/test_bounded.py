@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from plgafit.errors import PlgafitError
+from plgafit.errors import HealingError, UsageError
 from plgafit.healing import linear
 from plgafit.healing.bounded import depth_ratio_bounded, healing_times_bounded, wall_effect
 
@@ -40,5 +40,12 @@ def test_mode_count_is_converged():
 
 
 def test_a_fraction_below_the_plateau_is_unreachable():
-    with pytest.raises(PlgafitError, match="never reached"):
+    with pytest.raises(HealingError, match="never reached"):
         healing_times_bounded([0.999], math.inf, 3.0)  # plateau (2/3)/9 = 0.074 > 0.001
+
+
+def test_a_wall_inside_the_pore_and_an_unknown_datum_are_usage_errors():
+    with pytest.raises(UsageError, match="outside the pore"):
+        depth_ratio_bounded([1.0], math.inf, 0.5)
+    with pytest.raises(UsageError, match="datum must be"):
+        depth_ratio_bounded([1.0], datum="surface")

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from scipy.special import j0, jn_zeros
 
-from plgafit.errors import FitError, UsageError
+from plgafit.errors import HealingError, UsageError
 from plgafit.healing import bounded, film, linear
 from plgafit.healing._ring import ring_kernels
 from plgafit.healing.void import ring_moments
@@ -132,7 +132,7 @@ def test_a_narrow_pore_is_refused_and_a_zipping_tip_stops_with_a_clear_error(mon
     # the run-time guard, with its threshold raised above the smallest tip radius of this
     # pore (0.013 b0 at n = 16): it must stop, or return what it has
     monkeypatch.setattr(film, "TIP_RADIUS_MIN", 0.02)
-    with pytest.raises(FitError, match="zip shut"):
+    with pytest.raises(HealingError, match="zip shut"):
         film.simulate(5.0, 14.0, 25.0, resolution=film.Resolution(n=8, rtol=3e-3))
     part = film.simulate(5.0, 14.0, 25.0, fractions=(0.1, 0.85),
                          resolution=film.Resolution(n=8, rtol=3e-3), partial=True)

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from plgafit.errors import FitError
+from plgafit.errors import FitError, HealingError, PlgafitError
 from plgafit.healing import FlowLaw, PoreGeometry, TemperatureHistory, heal, table
 
 FIG9 = PoreGeometry(a0=2.5e-6, b0=7e-6, H0=25e-6)   # a0/b0 = 2.5/7, H0/b0 = 25/7
@@ -127,10 +127,25 @@ def test_progress_bar_draws_on_a_terminal(monkeypatch):
 
 
 def test_a_nonlinear_run_stops_at_its_time_budget():
-    # issue 8 §3: every healing run has a time budget and ends with a clear error beyond it
-    with pytest.raises(FitError, match=r"time budget of 0\.001 s"):
+    # issue 8 §3: every healing run has a time budget and ends with a clear error beyond it: a
+    # healing error, not a fit's, and still a PlgafitError for callers that catch those
+    with pytest.raises(HealingError, match=r"time budget of 0\.001 s") as caught:
         heal(FIG9, FlowLaw(gamma_over_eta=1e-12), TemperatureHistory.isothermal(330.0),
              level="nonlinear", time_budget=1e-3)
+    assert isinstance(caught.value, PlgafitError) and not isinstance(caught.value, FitError)
+    assert caught.value.exit_code == 1
+
+
+def test_cli_time_budget_gives_one_line_and_exit_1(capsys):
+    from plgafit.cli import main
+
+    # 0.6 healed: a fraction no other test asks for, so the run is not in heal()'s cache
+    assert main(["heal", "--gamma-over-eta", "1e-12", "--volume", "91.6um3", "--aspect",
+                 str(2.5 / 7), "--H0", "25um", "--temperature", "50", "--level", "nonlinear",
+                 "--healed", "0.6", "--time-budget", "0.001"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("plgafit: error: the nonlinear run exceeded "
+                                               "its time budget of 0.001 s"), err
 
 
 def test_readable_durations():

@@ -18,7 +18,7 @@ import pytest
 from scipy import integrate, optimize, special
 
 from plgafit.constants import R
-from plgafit.errors import PlgafitError, UsageError
+from plgafit.errors import HealingError, UsageError
 from plgafit.healing import linear as L
 from plgafit.healing import profiles
 from plgafit.healing import viscoelastic as VE
@@ -311,14 +311,14 @@ def test_lip_profile_heals_and_unreachable_fractions_raise():
     np.testing.assert_allclose(L.depth_ratio(t, profile=G), [0.5, 0.15, 0.01], atol=1e-12)
     # A volume-neutral indent: every mode decays and its axis tends to 0 from above, never
     # below it, so "100 % healed" is never reached.
-    with pytest.raises(PlgafitError, match="never falls to 0"):
+    with pytest.raises(HealingError, match="never falls to 0"):
         L.healing_times(1.0, profile=G)
     # With more volume in the lip than in the pit the axis overshoots above the surface
     # (min D ≈ −0.017): 100 % and 101 % are reached, 150 % is not.
     G2 = profiles.GaussianPit(lip=1.5)
     t2 = L.healing_times([0.85, 1.0, 1.01], profile=G2)
     np.testing.assert_allclose(L.depth_ratio(t2, profile=G2), [0.15, 0.0, -0.01], atol=1e-12)
-    with pytest.raises(PlgafitError, match="smallest value"):
+    with pytest.raises(HealingError, match="smallest value"):
         L.healing_times(1.5, profile=G2)
 
 
@@ -496,7 +496,7 @@ def test_plateau_above_target_raises():
     s = _plga_50C(E_inf=1e4)  # the "~10 kPa" of a naive FE choice: healing stops near 30 %
     plateau = VE.viscoelastic_plateau(s, GAMMA, A0, H0)
     assert plateau > 0.15
-    with pytest.raises(PlgafitError, match="long-term modulus"):
+    with pytest.raises(HealingError, match="long-term modulus"):
         VE.viscoelastic_healing_times(0.85, s, GAMMA, A0, H0)
 
 

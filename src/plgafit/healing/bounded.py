@@ -19,7 +19,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from plgafit.errors import PlgafitError
+from plgafit.errors import HealingError, UsageError
 from plgafit.healing.linear import growth_factor
 
 __all__ = ["depth_ratio_bounded", "healing_times_bounded", "wall_effect"]
@@ -68,14 +68,19 @@ def depth_ratio_bounded(tau, H_over_a0: float = math.inf, S0_over_a0: float = 10
     n_modes
         Number of Dini modes; by default all with k ≤ 400/a0, whose neglected tail weighs less
         than e^{−200 τ} (the mode amplitudes fall as e^{−k τ/2}).
+
+    Raises
+    ------
+    UsageError
+        If the wall lies inside the pore (S0 ≤ a0) or the datum is unknown.
     """
     tau = np.atleast_1d(np.asarray(tau, dtype=float))
     if S0_over_a0 <= 1.0:
-        raise PlgafitError(f"the wall (S0/a0 = {S0_over_a0}) must lie outside the pore")
+        raise UsageError(f"the wall (S0/a0 = {S0_over_a0}) must lie outside the pore")
     c0, c, rate, wall = _modes(float(S0_over_a0), float(H_over_a0), base,
                                _n_modes(S0_over_a0, n_modes))
     if datum not in ("initial", "wall"):
-        raise PlgafitError(f"datum must be 'initial' or 'wall', not {datum!r}")
+        raise UsageError(f"datum must be 'initial' or 'wall', not {datum!r}")
     if datum == "wall":
         out = np.exp(-np.outer(tau, rate)) @ wall
     else:
@@ -87,7 +92,16 @@ def depth_ratio_bounded(tau, H_over_a0: float = math.inf, S0_over_a0: float = 10
 def healing_times_bounded(fractions, H_over_a0: float = math.inf, S0_over_a0: float = 10.0, *,
                           base: str = "free-slip", n_modes: int | None = None,
                           datum: str = "initial") -> np.ndarray:
-    """τ at which the depth ratio falls to 1 − fraction (first crossing), with the wall."""
+    """τ at which the depth ratio falls to 1 − fraction (first crossing), with the wall.
+
+    Raises
+    ------
+    HealingError
+        If, with ``datum="initial"``, the fraction is never reached: as the far surface
+        sinks the depth tends to c0 = V0/(π S0²) ≥ 1 − fraction (module docstring).
+    UsageError
+        As in :func:`depth_ratio_bounded`.
+    """
     from scipy.optimize import brentq
 
     out = []
@@ -96,7 +110,7 @@ def healing_times_bounded(fractions, H_over_a0: float = math.inf, S0_over_a0: fl
         c0 = _modes(float(S0_over_a0), float(H_over_a0), base,
                     _n_modes(S0_over_a0, n_modes))[0]
         if datum == "initial" and target <= c0:
-            raise PlgafitError(f"healing fraction {f:g} is never reached with a wall at "
+            raise HealingError(f"healing fraction {f:g} is never reached with a wall at "
                                f"S0 = {S0_over_a0:g} a0: the depth tends to {c0:.4g} b0")
 
         def g(t, target=target):

@@ -73,7 +73,7 @@ from scipy.interpolate import BSpline, make_interp_spline
 from scipy.optimize import brentq
 from scipy.sparse import csr_matrix
 
-from plgafit.errors import FitError, UsageError
+from plgafit.errors import HealingError, UsageError
 from plgafit.healing._ring import ring_kernels
 from plgafit.vocabulary import DATUMS as VOCABULARY_DATUMS
 
@@ -455,8 +455,8 @@ def _place(s: np.ndarray, h: np.ndarray, max_nodes: int = MAX_NODES) -> np.ndarr
     """Arc lengths of nodes equidistributing 1/h, the first at s[0] and the last at s[-1]."""
     dens = np.concatenate([[0.0], np.cumsum(0.5 * (1.0 / h[1:] + 1.0 / h[:-1]) * np.diff(s))])
     if not (np.isfinite(dens[-1]) and dens[-1] < max_nodes):
-        raise FitError(f"the surface needs more than {max_nodes} nodes: the pore shape has "
-                       "left what the nonlinear level can resolve")
+        raise HealingError(f"the surface needs more than {max_nodes} nodes: the pore shape "
+                           "has left what the nonlinear level can resolve")
     m = max(math.ceil(dens[-1]), 8)
     return np.interp(np.linspace(0.0, dens[-1], m + 1), dens, s)
 
@@ -556,17 +556,17 @@ def _check_tip(surf: _Surface, a: float, b: float, depth: float) -> None:
     """
     g = surf.at(surf.t)
     if abs(g["km"][0]) * TIP_RADIUS_MIN * b > 1.0:
-        raise FitError(f"the pore tip has sharpened to a radius below {TIP_RADIUS_MIN:g} b0 at "
-                       f"depth {depth:.3g} b0: the walls of this narrow pore zip shut from the "
-                       "bottom (a coalescence the nonlinear level does not model)")
+        raise HealingError(f"the pore tip has sharpened to a radius below {TIP_RADIUS_MIN:g} "
+                           f"b0 at depth {depth:.3g} b0: the walls of this narrow pore zip shut "
+                           "from the bottom (a coalescence the nonlinear level does not model)")
     r = surf.r
     down = np.nonzero(np.diff(r) < 0)[0]          # an overhang: the wall has a waist
     if down.size:
         i = int(down[0]) + int(np.argmin(r[down[0]:]))
         if r[i] < NECK_RADIUS_MIN * a:
-            raise FitError(f"the pore wall necks to r = {r[i]:.3g} at depth {depth:.3g} b0: "
-                           "it would pinch off a void (a topology change the nonlinear "
-                           "level does not model)")
+            raise HealingError(f"the pore wall necks to r = {r[i]:.3g} at depth {depth:.3g} "
+                               "b0: it would pinch off a void (a topology change the nonlinear "
+                               "level does not model)")
 
 
 def resolution_for(rtol: float) -> Resolution:
@@ -659,18 +659,18 @@ def simulate(a0: float, b0: float, H0: float, *, S0: float | None = None, fracti
     profiles : sequence of float
         Reduced times ξ (in the length unit) at which to keep the surface.
     xi_max : float, optional
-        Give up (FitError) if the last fraction is not reached by this ξ.
+        Give up (HealingError) if the last fraction is not reached by this ξ.
     progress : callable, optional
         Called with the fraction of the work done (0-1) after each step.
     max_solves : int
-        Work budget: give up (FitError) beyond this many Stokes solves.
+        Work budget: give up (HealingError) beyond this many Stokes solves.
     time_budget : float, optional
-        Wall-clock budget, s: give up (FitError) when a step ends beyond it. Memory is bounded
-        by the node budget (:data:`MAX_NODES` per surface).
+        Wall-clock budget, s: give up (HealingError) when a step ends beyond it. Memory is
+        bounded by the node budget (:data:`MAX_NODES` per surface).
     partial : bool
         At a singularity the model cannot pass (a zipping tip, a pinching waist), return
         what was computed (unreached events NaN, the reason in ``stopped``) instead of
-        raising FitError.
+        raising HealingError.
     datum : {"initial", "wall"}
         Where the depth is measured from: the initial free surface z = H0 (default, the
         closer to an unbounded film), or the current surface at the wall.
@@ -681,8 +681,13 @@ def simulate(a0: float, b0: float, H0: float, *, S0: float | None = None, fracti
 
     Raises
     ------
-    FitError
-        At such a singularity (unless ``partial``), or if the run does not converge.
+    HealingError
+        At such a singularity (unless ``partial``), when the node, work or time budget runs
+        out, or if the last fraction is not reached by ``xi_max``.
+    UsageError
+        For arguments the level does not take (fractions outside (0, 1), the fillet, a0/b0
+        below :data:`ASPECT_MIN`, an unknown datum), and for a fraction that the depth,
+        measured from the initial surface, never reaches with the wall at S0.
     """
     res = resolution or Resolution()
     fr = np.sort(np.asarray(fractions, dtype=float))
@@ -713,12 +718,12 @@ def simulate(a0: float, b0: float, H0: float, *, S0: float | None = None, fracti
     def f(y):
         stats["solves"] += 1
         if time_budget is not None and time.perf_counter() - started > time_budget:
-            raise FitError(
+            raise HealingError(
                 f"the nonlinear run exceeded its time budget of {time_budget:g} s (depth "
                 f"{ds[-1]:.3g} b0 at xi = {xi * ell:.4g}); raise the budget, loosen the "
                 "tolerance, or use the table or linear level")
         if stats["solves"] > max_solves:
-            raise FitError(
+            raise HealingError(
                 f"the nonlinear run needs more than {max_solves} Stokes solves (depth "
                 f"{ds[-1]:.3g} b0 at xi = {xi * ell:.4g}): with a0/H0 = {a0 / H0:.3g} the film "
                 "is thin under a wide pore and heals by slow lubrication flow while its "
@@ -730,7 +735,7 @@ def simulate(a0: float, b0: float, H0: float, *, S0: float | None = None, fracti
         v = np.stack([un * g["nr"], un * g["nz"]])
         v[0, 0] = v[0, -1] = 0.0          # the axis and the corner stay on their lines
         if not np.all(np.isfinite(v)):
-            raise FitError("the nonlinear solver produced a non-finite velocity")
+            raise HealingError("the nonlinear solver produced a non-finite velocity")
         return v, surf
 
     if datum not in DATUMS:
@@ -763,8 +768,8 @@ def simulate(a0: float, b0: float, H0: float, *, S0: float | None = None, fracti
     dt = 0.5 * float(np.min(np.hypot(*np.diff(y, axis=1))))
     while n_ev < fr.size:
         if xi > limit:
-            raise FitError(f"the pore did not reach {fr[-1]:.3g} healing by xi = "
-                           f"{limit * ell:.4g} (depth {ds[-1]:.4g} b0)")
+            raise HealingError(f"the pore did not reach {fr[-1]:.3g} healing by xi = "
+                               f"{limit * ell:.4g} (depth {ds[-1]:.4g} b0)")
         nxt = next((p for p in prof_xi if p > xi * (1 + 1e-12)), None)
         step = min(dt, nxt - xi) if nxt is not None else dt
         gap = np.hypot(*np.diff(y, axis=1))
@@ -801,7 +806,7 @@ def simulate(a0: float, b0: float, H0: float, *, S0: float | None = None, fracti
             progress(min(1.0, (1.0 - d1) / fr[-1]))
         try:
             _check_tip(surf, a, b, d1)
-        except FitError as exc:
+        except HealingError as exc:
             if not partial:
                 raise
             stopped = str(exc)

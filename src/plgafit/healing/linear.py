@@ -70,7 +70,7 @@ from functools import lru_cache
 import numpy as np
 from scipy import optimize, special
 
-from plgafit.errors import ConvergenceWarning, PlgafitError, UsageError
+from plgafit.errors import ConvergenceWarning, HealingError, UsageError
 from plgafit.healing.profiles import _profile
 from plgafit.vocabulary import BASES as VOCABULARY_BASES
 
@@ -452,7 +452,7 @@ def _first_crossing(fun, target: float, x_scale: float, rtol: float, what: str) 
     deep = np.nonzero(vals < target - 1e-12)[0]
     if deep.size == 0:
         i = int(np.argmin(vals))
-        raise PlgafitError(
+        raise HealingError(
             f"{what}: the axis depth ratio never falls to {target:.6g}; its smallest value "
             f"for times up to {grid[-1]:.3g} is {vals[i]:.6g} (at {grid[i]:.3g}) — ask for a "
             "smaller healing fraction")
@@ -495,7 +495,7 @@ def healing_times(fractions=0.85, H_over_a0: float = math.inf, *, base: str = "f
 
     Raises
     ------
-    PlgafitError
+    HealingError
         If the axis never reaches 1 − f for τ up to 1e14 (e.g. f ≥ 1 for a profile whose axis
         never rises above the surface); the message gives the smallest depth ratio reached.
 

@@ -34,7 +34,7 @@ from functools import lru_cache
 import numpy as np
 from scipy import integrate, optimize
 
-from plgafit.errors import PlgafitError, UsageError
+from plgafit.errors import HealingError, UsageError
 from plgafit.healing.linear import (
     _EXP_CUT,
     _FLAT_KH,
@@ -388,7 +388,7 @@ def viscoelastic_healing_times(fractions, series: PronySeries, gamma: float, a0:
 
     Raises
     ------
-    PlgafitError
+    HealingError
         If the depth never falls that far, e.g. because the long-term modulus E_inf stops the
         healing at the plateau D(∞) > 1 − f (the message gives the plateau).
     """
@@ -400,7 +400,7 @@ def viscoelastic_healing_times(fractions, series: PronySeries, gamma: float, a0:
     for fi in f:
         target = 1.0 - fi
         if eng.plateau / d0 > target:
-            raise PlgafitError(
+            raise HealingError(
                 f"healing fraction {fi:g} is never reached: the long-term modulus "
                 f"E_inf = {series.E_inf:.4g} Pa stops healing at the depth ratio "
                 f"{eng.plateau / d0:.6g} > {target:.6g} (elastic equilibrium with the "
@@ -455,7 +455,7 @@ def max_long_term_modulus(series: PronySeries, gamma: float, a0: float, H: float
         s = dataclasses.replace(series, E_inf=math.exp(lnE))
         try:
             t = float(viscoelastic_healing_times(fraction, s, gamma, a0, H, base, **kw)[0])
-        except PlgafitError:
+        except HealingError:
             return 1.0  # plateau above the target: an infinite delay
         return t / t0 - 1.0 - rel_change
 
