@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from scipy.special import j0, jn_zeros
 
-from plgafit.errors import HealingError, UsageError
+from plgafit.errors import HealingError, PlgafitError, UsageError
 from plgafit.healing import bounded, film, linear
 from plgafit.healing._ring import ring_kernels
 from plgafit.healing.void import ring_moments
@@ -138,6 +138,16 @@ def test_a_narrow_pore_is_refused_and_a_zipping_tip_stops_with_a_clear_error(mon
                          resolution=film.Resolution(n=8, rtol=3e-3), partial=True)
     assert np.isfinite(part.events[0]) and np.isnan(part.events[1])
     assert "zip shut" in part.stopped
+
+
+def test_a_work_budget_spent_at_the_first_solve_is_a_healing_error():
+    # the cheapest budget case: no Stokes solve allowed. It raised a NameError (the message read
+    # the depth history before the first step had made it)
+    with pytest.raises(HealingError, match="more than 0 Stokes solves") as caught:
+        film.simulate(5.0, 14.0, 25.0, resolution=film.Resolution(n=8, rtol=3e-3),
+                      max_solves=0)
+    assert isinstance(caught.value, PlgafitError)
+    assert "depth 1 b0 at xi = 0" in str(caught.value)
 
 
 def test_bad_requests():

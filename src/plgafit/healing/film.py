@@ -714,6 +714,8 @@ def simulate(a0: float, b0: float, H0: float, *, S0: float | None = None, fracti
              "stages": 0}
 
     started = time.perf_counter()
+    # the state that f's budget messages report: a budget can run out at the first solve
+    xi, ds = 0.0, [1.0]
 
     def f(y):
         stats["solves"] += 1
@@ -759,7 +761,7 @@ def simulate(a0: float, b0: float, H0: float, *, S0: float | None = None, fracti
                          f"surface: the depth tends to {final:.3g} b0 as the surface sinks by "
                          "V0/(pi S0^2); use datum='wall' or a wider S0")
     V0 = 2.0 / 3.0 * math.pi * a * a * b
-    drift, xi = 0.0, 0.0
+    drift = 0.0
     xs, ds = [0.0], [depth(y[1])]
     events = np.full(fr.size, np.nan)
     n_ev = 0
