@@ -1,9 +1,11 @@
 """The CLI: one line on stderr and a non-zero exit for errors, JSON that matches the files."""
 
 import json
+import re
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from plgafit.cli import main
@@ -82,14 +84,24 @@ def test_the_shared_vocabulary_is_every_registry():
 def test_synth_reproduces_the_shipped_example_dataset(tmp_path, capsys):
     # data/plga-dry was written by scripts/make_example_data.py with the default seed and the
     # relaxation tails thinned after 10 s; the CLI with the same settings must give the same
-    # bytes, so the committed data and their documented truth cannot drift apart.
+    # files, so the committed data and their documented truth cannot drift apart. The text
+    # between the numbers must be the same bytes; the numbers agree to rel 1e-12, because
+    # numpy's exp, sin and cos may differ by an ulp between builds (SIMD paths), which the
+    # generator's models carry to the 15th printed digit (6e-15 seen between numpy 2.x
+    # releases). 1e-12 is far below the smallest noise the generator adds (0.02 K in 300 K,
+    # 7e-5), so a changed model or seed still fails.
     from tests.conftest import EXAMPLE
 
     assert main(["synth", str(tmp_path), "--thin-after", "10"]) == 0
+    number = re.compile(rb"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
     for f in sorted(EXAMPLE.iterdir()):
         if f.name == "README.md":
             continue
-        assert (tmp_path / f.name).read_bytes() == f.read_bytes(), f.name
+        made, shipped = (tmp_path / f.name).read_bytes(), f.read_bytes()
+        assert number.split(made) == number.split(shipped), f.name
+        np.testing.assert_allclose(
+            [float(x) for x in number.findall(made)],
+            [float(x) for x in number.findall(shipped)], rtol=1e-12, atol=0, err_msg=f.name)
 
 
 @pytest.mark.parametrize(

@@ -299,3 +299,49 @@ def test_finite_viscous_sphere_law():
                     atol=1e-14, dense_output=True)
     a_at = float(sol.sol(1.5)[0])
     assert finite_void_xi([a_at], 10.0)[0] == pytest.approx(1.5, rel=1e-9)
+
+
+def test_heal_cli_reads_a_history_csv_in_its_own_units(tmp_path, capsys):
+    from plgafit.cli import main
+
+    # 40 °C for 1 min, a step to 60 °C (two breakpoints at one time), held: in min and °C,
+    # with a comment, a blank line and a UTF-8 BOM, as a spreadsheet writes it
+    path = tmp_path / "process.csv"
+    path.write_text("\ufefftime [min],temperature [°C]\n# the film's incubation\n0,40\n1,40\n\n"
+                    "1,60\n", encoding="utf-8")
+    before = path.read_bytes()
+    assert main(["heal", "--gamma", "31e-3", "--eta0", str(1.5e6 * 6.4e-32 / 3), "--Q", "206e3",
+                 "--a0", "2.5um", "--b0", "2.5um", "--H0", "16um", "--level", "sphere",
+                 "--history", str(path), "--healed", "0.85", "--json"]) == 0
+    out = _json_out(capsys)
+    # Eq. 7 closes f when ξ = ∫ γ/μ dt reaches 2 a0 f: 60 s at 40 °C, the rest at 60 °C
+    # (the 40 °C minute gives 6e-9 of the 4.25e-6 m needed, so the answer lies past the step)
+    need = 2 * 2.5e-6 * 0.85
+    t85 = 60.0 + (need - 60.0 * rate(313.15)) / rate(333.15)
+    assert out[0]["healing"][0]["t_s"] == pytest.approx(t85, rel=1e-12)  # closed forms
+    assert path.read_bytes() == before
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    ("time [s],temperature [°C]\n", "no data rows"),
+    ("time [s];temperature [°C]\n0;40\n", ":1: a history has two columns"),
+    ("time [s],temperature [fahrenheit]\n0,40\n", ":1: unit 'fahrenheit'"),
+    ("time,temperature [°C]\n0,40\n", ":1: missing unit"),
+    ("time [s],temperature [°C]\n0,40\n60,4O\n", ":3: not two finite numbers"),
+    ("time [s],temperature [°C]\n0,40\n60,nan\n", ":3: not two finite numbers"),
+    ("time [s],temperature [°C]\n0,40\n60,40,1\n", ":3: not two finite numbers"),
+    ("time [s],temperature [°C]\n0,40\n-60,40\n", "must start at 0 s and never decrease"),
+    ("time [s],temperature [K]\n0,40\n60,0\n", "above 0 K"),
+])
+def test_a_bad_history_csv_is_one_line_naming_the_file_and_line(tmp_path, capsys, text,
+                                                                 message):
+    from plgafit.cli import main
+
+    path = tmp_path / "process.csv"
+    path.write_text(text, encoding="utf-8")
+    assert main([*_LAW, "--a0", "2.5um", "--b0", "2.5um", "--H0", "16um", "--level",
+                 "sphere", "--history", str(path)]) == 1  # a data error (errors.LoaderError)
+    err = capsys.readouterr().err.strip().splitlines()
+    # the line, where the fault is on one, follows the file name as file:line
+    located = f"process.csv{message}" if message.startswith(":") else message
+    assert len(err) == 1 and "process.csv" in err[0] and located in err[0], err

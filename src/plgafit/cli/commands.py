@@ -10,6 +10,7 @@ from __future__ import annotations
 import sys
 
 from plgafit.cli import FIT_KINDS
+from plgafit.constants import ZERO_CELSIUS
 from plgafit.errors import UsageError
 from plgafit.vocabulary import KIND_NAMES
 
@@ -80,8 +81,6 @@ def cmd_synth(args) -> int:
 
 def _celsius_to_K(text: str | None) -> float | None:
     import math
-
-    from plgafit.constants import ZERO_CELSIUS
 
     if text is None:
         return None
@@ -291,46 +290,6 @@ def _temperatures(text: str) -> list[float]:
     return [_celsius_to_K(str(v)) for v in values]
 
 
-def _read_history(path: str):
-    """A CSV of ``time [s|min|h]`` and ``temperature [°C|K]``, one row per breakpoint."""
-    import numpy as np
-
-    from plgafit.errors import LoaderError
-    from plgafit.healing import TemperatureHistory
-    from plgafit.io.table import split_name_unit
-    from plgafit.units import parse_unit
-
-    try:
-        lines = [ln for ln in open(path, encoding="utf-8-sig").read().splitlines()
-                 if ln.strip() and not ln.lstrip().startswith("#")]
-    except OSError as exc:
-        raise LoaderError(path, f"cannot read the history: {exc.strerror or exc}") from None
-    if len(lines) < 2:
-        raise LoaderError(path, "no data rows", expected="a header and at least one row")
-    header = [split_name_unit(c) for c in lines[0].split(",")]
-    if len(header) != 2:
-        raise LoaderError(path, "a history has two columns", line=1, found=lines[0],
-                          expected="time [s],temperature [°C]")
-    try:
-        ut = parse_unit(header[0][1], "time")
-        uT = parse_unit(header[1][1], "temperature")
-    except ValueError as exc:
-        raise LoaderError(path, str(exc), line=1) from None
-    rows = []
-    for i, ln in enumerate(lines[1:], start=2):
-        try:
-            t, T = (float(x) for x in ln.split(","))
-        except ValueError:
-            raise LoaderError(path, "not two numbers", line=i, found=ln,
-                              expected="time,temperature") from None
-        rows.append((t, T))
-    arr = np.array(rows)
-    try:
-        return TemperatureHistory(tuple(ut.to_si(arr[:, 0])), tuple(uT.to_si(arr[:, 1])))
-    except UsageError as exc:
-        raise LoaderError(path, str(exc)) from None
-
-
 class _ProgressBar:
     """A one-line progress bar on stderr, for long nonlinear runs on a terminal."""
 
@@ -369,8 +328,6 @@ def _flow_law(args):
 
 def _check_temperatures(law, temperatures, allow: bool) -> None:
     """Refuse temperatures outside the material's plausible range unless ``--extrapolate``."""
-    from plgafit.constants import ZERO_CELSIUS
-
     span = law.plausible_range()
     if span is None:
         return
@@ -406,7 +363,7 @@ def cmd_heal(args) -> int:
             from None
     runs = []
     if args.history:
-        history = _read_history(args.history)
+        history = TemperatureHistory.read(args.history)
         _check_temperatures(law, history.temperatures, args.extrapolate)
         runs.append((None, history))
     elif args.temperature:
@@ -429,7 +386,8 @@ def cmd_heal(args) -> int:
         res = heal(geometry, law, history, fractions=fractions, level=args.level,
                    rtol=args.rtol, profiles=profile_times, progress=bar, datum=args.datum,
                    time_budget=args.time_budget)
-        entry = {"temperature_C": None if T is None else round(T - 273.15, 6), **res.summary()}
+        celsius = None if T is None else round(T - ZERO_CELSIUS, 6)
+        entry = {"temperature_C": celsius, **res.summary()}
         if T is not None and law.viscosity is not None:
             import math
 

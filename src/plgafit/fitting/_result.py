@@ -21,6 +21,8 @@ from typing import Any
 
 import numpy as np
 
+from plgafit.constants import ZERO_CELSIUS
+
 __all__ = ["FLAGS", "FitResult", "correlated", "curve", "json_safe", "require_setpoints"]
 
 #: The flags a fitter may raise, and what each means.
@@ -86,7 +88,7 @@ def require_setpoints(nominal_K, what: str, minimum: int = 2) -> None:
     points = sorted(float(t) for t in nominal_K if math.isfinite(float(t)))
     distinct = [p for i, p in enumerate(points) if i == 0 or p - points[i - 1] >= 0.5]
     if len(distinct) < minimum:
-        shown = ", ".join(f"{p - 273.15:.1f} °C" for p in distinct) or "none"
+        shown = ", ".join(f"{p - ZERO_CELSIUS:.1f} °C" for p in distinct) or "none"
         raise FitError(f"{what}: an Arrhenius law needs at least {minimum} set-point "
                        f"temperatures; found {shown}")
 

@@ -21,7 +21,8 @@ import numpy as np
 
 from plgafit.card import arrhenius_parameters
 from plgafit.constants import ZERO_CELSIUS
-from plgafit.errors import ExtrapolationWarning, UsageError
+from plgafit.errors import ExtrapolationWarning, LoaderError, UsageError
+from plgafit.io.history import read_history
 from plgafit.models.arrhenius import ln_tau, ln_tau_from_prefactor
 from plgafit.models.viscoelastic import ln_shear_viscosity
 
@@ -274,6 +275,22 @@ class TemperatureHistory:
             raise UsageError("history times must start at 0 s and never decrease")
         if np.any(T <= 0) or not np.all(np.isfinite(T)):
             raise UsageError("history temperatures must be finite and above 0 K")
+
+    @classmethod
+    def read(cls, path) -> TemperatureHistory:
+        """The history in a CSV of ``time [unit]``, ``temperature [unit]`` breakpoints.
+
+        Raises
+        ------
+        LoaderError
+            For a file :func:`plgafit.io.history.read_history` refuses, or breakpoints that are
+            not a history (times not starting at 0 or decreasing, temperatures at or below 0 K).
+        """
+        times, temperatures = read_history(path)
+        try:
+            return cls(tuple(times.tolist()), tuple(temperatures.tolist()))
+        except UsageError as exc:
+            raise LoaderError(path, str(exc)) from None
 
     @classmethod
     def isothermal(cls, T: float) -> TemperatureHistory:
