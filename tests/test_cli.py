@@ -171,3 +171,18 @@ def test_validate_card_rejects_an_unknown_key_in_one_line(tmp_path, capsys):
     assert main(["validate-card", str(path)]) == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "'surprise' was unexpected" in err[0]
+
+
+def test_every_top_level_name_is_its_subpackages_own_object():
+    # the lazy table of plgafit/__init__.py must name where each object lives, and its
+    # docstring must list each name, so the public API a notebook sees is the documented one
+    import importlib
+
+    import plgafit
+
+    for name, module in plgafit._LAZY.items():
+        assert getattr(plgafit, name) is getattr(importlib.import_module(module), name), name
+        assert name in plgafit.__doc__ or name.endswith(("Error", "Warning")), name
+    assert set(plgafit.__all__) == {"__version__", *plgafit._LAZY}
+    with pytest.raises(AttributeError, match="no attribute 'fit_everything'"):
+        _ = plgafit.fit_everything

@@ -30,10 +30,10 @@ from plgafit.errors import ConvergenceWarning, FitError
 from plgafit.fitting import FitResult
 from plgafit.fitting.solvent import (
     fit_solvent_escape,
-    fit_tga,
     guess_start,
     trust_check,
 )
+from plgafit.fitting.tga import fit_tga
 from plgafit.io import load
 from plgafit.models.solvent import solvent_loss, solvent_loss_jacobian
 

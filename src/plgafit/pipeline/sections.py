@@ -201,7 +201,7 @@ def _solvent(measurements: list, card: dict, fits: dict, window: float | None,
              hold_starts: dict | None) -> dict | None:
     """C1, the residual solvent and the Arrhenius rate A(T) from the TGA holds (Eq. 14)."""
     from plgafit.card import quantity
-    from plgafit.fitting.solvent import fit_tga
+    from plgafit.fitting.tga import fit_tga
 
     tga = [fit_tga(m, window=window, hold_start_s=per_path(hold_starts, m.meta.source.path))
            for m in measurements]

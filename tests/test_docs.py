@@ -1,0 +1,62 @@
+"""Every document the code cites is in the repository's docs/, with the section or row cited.
+
+The code, tests and notebooks cite PHYSICS.md §N, FORMATS.md §N.M, HEALING_NUMERICS.md,
+BAD_INPUTS.md rows (F1, V2, N3, O4, ...) and CARD.md; a clone must be able to follow each one.
+"""
+
+import re
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = ROOT / "docs"
+CITING = sorted([*(ROOT / "src").rglob("*.py"), *(ROOT / "tests").rglob("*.py"),
+                 *(ROOT / "notebooks").glob("*.ipynb"), *(ROOT / "benchmarks").rglob("*.py"),
+                 *DOCS.glob("*.md"), ROOT / "README.md"])
+CITED = re.compile(r"\b([A-Z][A-Z_]+)\.md\b")
+SECTION = re.compile(r"\b(PHYSICS|FORMATS)\.md,? §§?(\d+(?:\.\d+)?)")
+ROW = re.compile(r"\bBAD_INPUTS(?:\.md)?,? ([A-Z]\d+)(?:\s*[-–]\s*[A-Z]?(\d+))?")
+
+
+def _texts():
+    for path in CITING:
+        yield path, path.read_text(encoding="utf-8")
+
+
+def _sections(name: str) -> set[str]:
+    """Numbered headings (``## 3.``, ``### 4.1``) and numbered items (``- **7.14**``)."""
+    text = (DOCS / f"{name}.md").read_text("utf-8")
+    heads = re.findall(r"^#+ (\d+(?:\.\d+)?)[. ]", text, flags=re.M)
+    items = re.findall(r"^- \*\*(\d+\.\d+)\*\*", text, flags=re.M)
+    return {*heads, *items}
+
+
+def test_every_cited_document_is_in_docs():
+    missing = {(p.relative_to(ROOT).as_posix(), name) for p, text in _texts()
+               for name in CITED.findall(text)
+               if name not in {"README"} and not (DOCS / f"{name}.md").exists()}
+    assert not missing, sorted(missing)
+
+
+@pytest.mark.parametrize("doc", ["PHYSICS", "FORMATS"])
+def test_every_cited_section_exists(doc):
+    have = _sections(doc)
+    assert have, f"{doc}.md has no numbered sections"
+    cited = {(p.relative_to(ROOT).as_posix(), s) for p, text in _texts()
+             for d, s in SECTION.findall(text) if d == doc}
+    missing = sorted((where, s) for where, s in cited if s not in have)
+    assert not missing, missing
+
+
+def test_every_cited_bad_input_row_exists():
+    rows = set(re.findall(r"^\| ([A-Z]\d+) \|", (DOCS / "BAD_INPUTS.md").read_text("utf-8"),
+                          flags=re.M))
+    assert {"F1", "V1", "O1"} <= rows
+    missing = set()
+    for p, text in _texts():
+        for first, last in ROW.findall(text):
+            names = [first] if not last else \
+                [f"{first[0]}{i}" for i in range(int(first[1:]), int(last) + 1)]
+            missing |= {(p.relative_to(ROOT).as_posix(), n) for n in names if n not in rows}
+    assert not missing, sorted(missing)
