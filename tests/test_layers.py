@@ -1,4 +1,4 @@
-"""The structure (docs/CONTRIBUTING.md): one-way imports, and each equation of models/ written only there.
+"""The structure (docs/CONTRIBUTING.md): one-way imports; each equation of models/ only there.
 
 A module imports only from lower layers or its own package:
 
@@ -66,8 +66,8 @@ def test_imports_go_down_the_layers(path):
         )
 
 
-# Each physics equation that models/ holds lives there alone (docs/CONTRIBUTING.md: fitters, healing, export
-# and synth call it). A rule is the equation, the models/ module that holds it, and a pattern of
+# Each physics equation that models/ holds lives there alone (docs/CONTRIBUTING.md: fitters,
+# healing, export and synth call it). A rule is the equation, the models/ module that holds it, and a pattern of
 # its arithmetic in the ast-normalised source (docstrings dropped, so prose does not count).
 # Each pattern must match in its models/ module (a stale pattern fails here) and nowhere else,
 # but for the listed exceptions.
