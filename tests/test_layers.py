@@ -67,8 +67,9 @@ def test_imports_go_down_the_layers(path):
 
 
 # Each physics equation that models/ holds lives there alone (docs/CONTRIBUTING.md: fitters,
-# healing, export and synth call it). A rule is the equation, the models/ module that holds it, and a pattern of
-# its arithmetic in the ast-normalised source (docstrings dropped, so prose does not count).
+# healing, export and synth call it). A rule is the equation, the models/ module that holds it,
+# and a pattern of its arithmetic in the ast-normalised source (docstrings dropped, so prose
+# does not count).
 # Each pattern must match in its models/ module (a stale pattern fails here) and nowhere else,
 # but for the listed exceptions.
 EQUATIONS = [
