@@ -5,9 +5,12 @@ BAD_INPUTS.md rows (F1, V2, N3, O4, ...) and CARD.md; a clone must be able to fo
 """
 
 import re
+import warnings
 from pathlib import Path
 
 import pytest
+
+from plgafit.errors import PlgafitWarning
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
@@ -60,3 +63,20 @@ def test_every_cited_bad_input_row_exists():
                 [f"{first[0]}{i}" for i in range(int(first[1:]), int(last) + 1)]
             missing |= {(p.relative_to(ROOT).as_posix(), n) for n in names if n not in rows}
     assert not missing, sorted(missing)
+
+
+def test_the_readme_python_examples_run(monkeypatch):
+    # each ```python block of the README, run from the repository root as a user would paste it
+    monkeypatch.chdir(ROOT)
+    blocks = re.findall(r"^```python\n(.*?)^```", (ROOT / "README.md").read_text("utf-8"),
+                        flags=re.M | re.S)
+    assert len(blocks) >= 2
+    for block in blocks:
+        namespace = {}
+        with warnings.catch_warnings():
+            # the example data hold no loss peak at 50-65 °C, which characterize reports
+            warnings.simplefilter("ignore", PlgafitWarning)
+            exec(compile(block, "README.md", "exec"), namespace)
+    # the last block's answer: 85 % healed at 50 °C takes longer than 50 % (a physics order)
+    t50, t85 = (h["t_s"] for h in namespace["result"].summary()["healing"])
+    assert 0 < t50 < t85
