@@ -353,3 +353,57 @@ def test_report_labels_its_uncertainties_tg_in_celsius_and_lists_what_it_left_ou
     groups = {"contact_angle": load_all([EXAMPLE])["contact_angle"]}
     head = card_report(*build_sections(groups)).splitlines()[0]
     assert "?" not in head and head.startswith("plgafit card fragment")
+
+
+# issue 10 §1: hostile cards, each a one-line CardError with where it is (line or pointer)
+def _text_with(shipped, old: str, new: str) -> str:
+    text = json.dumps(shipped[0], indent=1)
+    assert old in text
+    return text.replace(old, new, 1)
+
+
+@pytest.mark.parametrize(("make", "message"), [
+    # 100,000 nested brackets: json recursed to a RecursionError traceback
+    (lambda s: "[" * 100_000 + "]" * 100_000, r"deep\.json:1: column 65: nested deeper than 64"),
+    # a number beyond a double is read as inf: refused with its pointer
+    (lambda s: _text_with(s, '"schema_version": 1,', '"schema_version": 1, "x": 1e400,'),
+     r"/x: inf is not a finite number"),
+    (lambda s: _text_with(s, '"schema_version": 1,', '"schema_version": Infinity,'),
+     "Infinity is not a number a card may hold"),
+    # a repeated key with another value: "last wins" would read a different card
+    (lambda s: _text_with(s, '"schema_version": 1,', '"schema_version": 1, "schema_version": 2,'),
+     r"/schema_version: the key 'schema_version' appears more than once"),
+    (lambda s: _text_with(s, '"unit": "N/m",', '"unit": "N/m", "unit": "N/m",'),
+     r"/surface/\w+/unit: the key 'unit' appears more than once"),
+    # 1.0 equals 1 to jsonschema; the version is an integer
+    (lambda s: _text_with(s, '"schema_version": 1,', '"schema_version": 1.0,'),
+     r"/schema_version: found 1\.0"),
+])
+def test_hostile_card_text_is_refused_where_it_is(shipped, tmp_path, make, message):
+    path = tmp_path / "deep.json"
+    path.write_text(make(shipped), encoding="utf-8")
+    with pytest.raises(CardError, match=message):
+        load_card(path)
+
+
+@pytest.mark.parametrize(("edit", "pointer"), [
+    # plausible ranges in the schema: γ of 1e300 N/m "validated" and healed in 0 s
+    (lambda c: c["surface"]["gamma"].__setitem__("value", 1e300), "/surface/gamma/value"),
+    (lambda c: c["viscoelastic"]["E_r"].__setitem__("value", 1e15), "/viscoelastic/E_r/value"),
+    (lambda c: c["viscoelastic"]["tau_m"]["T_ref"].__setitem__("value", 5000.0),
+     "/viscoelastic/tau_m/T_ref/value"),
+    (lambda c: c["viscoelastic"]["tau_m"]["Q"].__setitem__("value", 5e6),
+     "/viscoelastic/tau_m/Q/value"),
+])
+def test_implausible_values_are_refused_by_the_schema(shipped, edit, pointer):
+    card = json.loads(json.dumps(shipped[0]))
+    edit(card)
+    with pytest.raises(CardError, match=f"{pointer}:"):
+        validate_card(card, "card.json")
+
+
+def test_the_shipped_card_lies_inside_every_plausible_range(shipped):
+    # the schema's ranges must admit what the paper measured (Table 1: E_s 1.6 GPa, Q 250 kJ/mol)
+    validate_card(shipped[0])
+    v = shipped[0]["viscoelastic"]
+    assert 1e9 < v["E_s"]["value"] < 1e12 and 1e5 < v["tau_s"]["Q"]["value"] < 2e6

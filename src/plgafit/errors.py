@@ -61,6 +61,10 @@ class UsageError(PlgafitError, ValueError):
     exit_code = 2
 
 
+#: Longest ``found`` text a message prints, characters.
+_FOUND_MAX = 200
+
+
 class LoaderError(PlgafitError, ValueError):
     """A file cannot be read as the measurement it claims to be.
 
@@ -102,7 +106,10 @@ class LoaderError(PlgafitError, ValueError):
         self.reason = message
         text = f"{format_location(path, line, column, column_index)}: {message}"
         if found is not None:
-            text += f"; found {found!r}"
+            shown = repr(found)
+            if len(shown) > _FOUND_MAX:  # a line of megabytes is named, not printed
+                shown = f"{shown[:_FOUND_MAX - 20]}... ({len(shown)} characters)"
+            text += f"; found {shown}"
         if expected is not None:
             text += f"; expected {expected}"
         super().__init__(text)

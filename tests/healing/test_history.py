@@ -13,7 +13,7 @@ import pytest
 from scipy.integrate import quad
 
 from plgafit.constants import R
-from plgafit.errors import ExtrapolationWarning, UsageError
+from plgafit.errors import ExtrapolationWarning, HealingError, UsageError
 from plgafit.healing import ArrheniusViscosity, FlowLaw, PoreGeometry, TemperatureHistory, heal
 
 # Dry PLGA (Table 1) without its SLS arm: the shear viscosity μ_m = E_m τ_m/3 =
@@ -331,7 +331,7 @@ def test_heal_cli_reads_a_history_csv_in_its_own_units(tmp_path, capsys):
     ("time [s],temperature [°C]\n0,40\n60,nan\n", ":3: not two finite numbers"),
     ("time [s],temperature [°C]\n0,40\n60,40,1\n", ":3: not two finite numbers"),
     ("time [s],temperature [°C]\n0,40\n-60,40\n", "must start at 0 s and never decrease"),
-    ("time [s],temperature [K]\n0,40\n60,0\n", "above 0 K"),
+    ("time [s],temperature [K]\n0,40\n60,0\n", "in (0, 2000] K; found 0 K"),
 ])
 def test_a_bad_history_csv_is_one_line_naming_the_file_and_line(tmp_path, capsys, text,
                                                                  message):
@@ -345,3 +345,52 @@ def test_a_bad_history_csv_is_one_line_naming_the_file_and_line(tmp_path, capsys
     # the line, where the fault is on one, follows the file name as file:line
     located = f"process.csv{message}" if message.startswith(":") else message
     assert len(err) == 1 and "process.csv" in err[0] and located in err[0], err
+
+
+def test_a_logged_history_of_small_steps_integrates_as_quadrature():
+    # 2,000 breakpoints of a logger, T wandering by < 1 K per step (the vectorised path): ξ at
+    # the end against scipy's adaptive quadrature of γ/μ(T(t)) segment by segment
+    rng = np.random.default_rng(4)
+    t = np.concatenate([[0.0], np.cumsum(rng.uniform(1.0, 30.0, 1999))])
+    T = 323.15 + np.cumsum(rng.uniform(-0.4, 0.4, 2000))
+    history = TemperatureHistory(tuple(t), tuple(T))
+    ref = sum(quad(lambda s, k=k: rate(np.interp(s, t, T)), t[k], t[k + 1],
+                   epsabs=0, epsrel=1e-13)[0] for k in range(1999))
+    # 16-point Gauss-Legendre over < 1 K is exact to rounding (the docstring's argument):
+    # 1e-12 leaves room for summing 2,000 terms
+    assert history.xi(DRY, [t[-1]])[0] == pytest.approx(ref, rel=1e-12)
+
+
+@pytest.mark.parametrize(("times", "temperatures", "message"), [
+    ((0.0,), (1e300,), r"in \(0, 2000\] K; found 1e\+300 K"),
+    ([[0.0, 1.0]], [[300.0, 300.0]], "not arrays of shape"),
+    (("a",), ("b",), "must be numbers"),
+    ((0.0, 1.0), (300.0,), "as many times as temperatures"),
+])
+def test_a_history_that_is_not_one_is_a_usage_error(times, temperatures, message):
+    with pytest.raises(UsageError, match=message):
+        TemperatureHistory(times, temperatures)
+
+
+_POUR = PoreGeometry(2.5e-6, 2.5e-6, 16e-6)
+
+
+@pytest.mark.parametrize(("kwargs", "message"), [
+    ({"curve_points": -1}, "curve_points is a number of points in 2-100000"),
+    ({"curve_points": 2.5}, "curve_points"),
+    ({"profiles": (-5.0,)}, "profile times must be finite and after 0 s"),
+    ({"profiles": ("soon",)}, "profile times are times in s"),
+    ({"profiles": (1e12,), "level": "linear"}, "lies after the pore reaches 0.85 healing"),
+])
+def test_heal_refuses_requests_it_cannot_answer(kwargs, message):
+    with pytest.raises(UsageError, match=message):
+        heal(_POUR, DRY, TemperatureHistory.isothermal(323.15), **kwargs)
+
+
+def test_a_viscosity_law_that_overflows_is_a_healing_error_not_0_s():
+    # τ_m of 1e250 s at 900 K with Q = 1.9 MJ/mol gives ln μ ≈ 1070 at 37 °C: e^1070 is inf,
+    # and the healing time was printed as inf (or 0 s for the mirror case) with exit 0
+    over = FlowLaw(gamma=31e-3, viscosity=ArrheniusViscosity(
+        ln_ref=math.log(1e250), Q=1.9e6, T_ref=900.0))
+    with pytest.raises(HealingError, match=r"at 37 °C is e\^1\d{3} Pa s"):
+        heal(_POUR, over, TemperatureHistory.isothermal(310.15), level="sphere")

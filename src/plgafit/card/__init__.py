@@ -16,6 +16,7 @@ import datetime as _dt
 import json
 import math
 import os
+import re
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -32,6 +33,7 @@ __all__ = [
     "coverage_factor",
     "load_card",
     "new_card",
+    "parse_card",
     "quantity",
     "schema",
     "validate_card",
@@ -187,7 +189,7 @@ def validate_card(doc: Any, where: str | os.PathLike = "<card>") -> None:
         raise CardError(f"{where}: a material card is a JSON object, not {type(doc).__name__}")
     if doc.get("schema") != SCHEMA_NAME:
         raise CardError(f"{where}: /schema: found {doc.get('schema')!r}; expected {SCHEMA_NAME!r}")
-    if doc.get("schema_version") != SCHEMA_VERSION:
+    if type(doc.get("schema_version")) is not int or doc["schema_version"] != SCHEMA_VERSION:
         raise CardError(f"{where}: /schema_version: found {doc.get('schema_version')!r}; this "
                         f"plgafit reads version {SCHEMA_VERSION}")
     bad = _non_finite(doc)
@@ -204,8 +206,88 @@ def validate_card(doc: Any, where: str | os.PathLike = "<card>") -> None:
         raise CardError(f"{where}: {_pointer(e.absolute_path)}: {e.message}{more}")
 
 
+#: Deepest nesting of arrays and objects a card may have: a card is 6 levels deep, and the
+#: json module would recurse once per level (a RecursionError at ~1000).
+MAX_DEPTH = 64
+_TOKEN = re.compile(r'"(?:[^"\\]|\\.)*"|[\[\]{}]')
+
+
+class _Object(dict):
+    """A JSON object that remembers the keys it saw more than once."""
+
+    duplicates: tuple[str, ...] = ()
+
+
+def _object(pairs: list[tuple[str, Any]]) -> _Object:
+    obj = _Object(pairs)
+    if len(obj) != len(pairs):
+        seen: set[str] = set()
+        obj.duplicates = tuple(k for k, _ in pairs if k in seen or seen.add(k))
+    return obj
+
+
+def _too_deep(text: str) -> tuple[int, int] | None:
+    """Line and column where the nesting first exceeds :data:`MAX_DEPTH`, or None."""
+    depth = 0
+    for m in _TOKEN.finditer(text):
+        ch = m.group()
+        if ch in "[{":
+            depth += 1
+            if depth > MAX_DEPTH:
+                line = text.count("\n", 0, m.start()) + 1
+                return line, m.start() - text.rfind("\n", 0, m.start())
+        elif ch in "]}":
+            depth -= 1
+    return None
+
+
+def _duplicate(node, path=()) -> tuple[tuple, str] | None:
+    """The path of the first object with a repeated key, and the key, or None."""
+    if isinstance(node, _Object) and node.duplicates:
+        return path, node.duplicates[0]
+    items = node.items() if isinstance(node, dict) else enumerate(node) \
+        if isinstance(node, list) else ()
+    for key, value in items:
+        found = _duplicate(value, (*path, key))
+        if found is not None:
+            return found
+    return None
+
+
+def parse_card(text: str, where: str | os.PathLike = "<card>") -> dict:
+    """Parse card JSON strictly: no NaN or Infinity, no repeated key, bounded nesting.
+
+    Raises
+    ------
+    CardError
+        For invalid JSON (with its line and column), nesting deeper than :data:`MAX_DEPTH`,
+        ``NaN``/``Infinity`` literals, or a key repeated in one object (with its JSON pointer:
+        which value a reader keeps is not defined, so the card is refused, not read "last
+        wins"). Numbers beyond the range of a double are caught by :func:`validate_card`.
+    """
+    deep = _too_deep(text)
+    if deep is not None:
+        raise CardError(f"{where}:{deep[0]}: column {deep[1]}: nested deeper than {MAX_DEPTH} "
+                        "arrays and objects; a material card is a few levels deep")
+
+    def _no_nan(token: str):
+        raise CardError(f"{where}: {token} is not a number a card may hold (JSON has no {token})")
+
+    try:
+        doc = json.loads(text, parse_constant=_no_nan, object_pairs_hook=_object)
+    except json.JSONDecodeError as exc:
+        raise CardError(f"{where}:{exc.lineno}: column {exc.colno}: invalid JSON: {exc.msg}") \
+            from None
+    dup = _duplicate(doc)
+    if dup is not None:
+        path, key = dup
+        raise CardError(f"{where}: {_pointer((*path, key))}: the key {key!r} appears more than "
+                        "once in one object; a card names each key once")
+    return doc
+
+
 def load_card(path: str | os.PathLike) -> dict:
-    """Read and validate a card."""
+    """Read, parse (:func:`parse_card`) and validate (:func:`validate_card`) a card."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -213,14 +295,7 @@ def load_card(path: str | os.PathLike) -> dict:
         raise CardError(f"{path}: cannot read the card: {exc.strerror or exc}") from None
     except UnicodeDecodeError as exc:
         raise CardError(f"{path}: not UTF-8 at byte offset {exc.start}") from None
-    def _no_nan(token: str):
-        raise CardError(f"{path}: {token} is not a number a card may hold (JSON has no {token})")
-
-    try:
-        doc = json.loads(text, parse_constant=_no_nan)
-    except json.JSONDecodeError as exc:
-        raise CardError(f"{path}:{exc.lineno}: column {exc.colno}: invalid JSON: {exc.msg}") \
-            from None
+    doc = parse_card(text, path)
     validate_card(doc, path)
     return doc
 

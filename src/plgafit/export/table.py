@@ -198,6 +198,9 @@ def read_json(text: str, *, path: str | os.PathLike | None = None) -> PronySerie
         doc = json.loads(text)
     except json.JSONDecodeError as exc:
         raise LoaderError(path, f"invalid JSON: {exc.msg}", line=exc.lineno) from None
+    except RecursionError:
+        raise LoaderError(path, "JSON nested too deeply to be a Prony document (over ~1000 "
+                          "levels)") from None
     if not isinstance(doc, dict) or doc.get("format") != _FORMAT:
         raise LoaderError(path, "not a plgafit Prony document", found=(doc or {}).get("format")
                           if isinstance(doc, dict) else type(doc).__name__,

@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from plgafit.errors import UsageError
+from plgafit.errors import HealingError, UsageError
 from plgafit.healing.history import (
     ArrheniusViscosity,
     FlowLaw,
@@ -274,10 +274,19 @@ def heal(geometry: PoreGeometry, law: FlowLaw, history: TemperatureHistory, *,
     fr = tuple(sorted(float(f) for f in np.atleast_1d(fractions)))
     if not fr or any(not 0 < f < 1 for f in fr):
         raise UsageError(f"healing fractions must lie in (0, 1), not {fractions!r}")
+    if isinstance(curve_points, bool) or not isinstance(curve_points, int | np.integer) \
+            or not 2 <= curve_points <= MAX_CURVE_POINTS:
+        raise UsageError(f"curve_points is a number of points in 2-{MAX_CURVE_POINTS}, not "
+                         f"{curve_points!r}")
+    try:
+        prof_t = tuple(float(t) for t in np.atleast_1d(np.asarray(profiles, dtype=float)))
+    except (TypeError, ValueError):
+        raise UsageError(f"profile times are times in s, not {profiles!r}") from None
+    if any(not (math.isfinite(t) and t > 0) for t in prof_t):
+        raise UsageError(f"profile times must be finite and after 0 s, not {profiles!r}")
     chosen, reason = choose_level(geometry, level, rtol, datum)
     a0 = geometry.a0
     notes: list[str] = []
-    prof_t = tuple(float(t) for t in np.atleast_1d(profiles))
     prof_xi = tuple(float(x) for x in history.xi(law, np.asarray(prof_t))) if prof_t else ()
     if prof_t and chosen in ("sphere", "table"):
         if level != "auto":
@@ -319,6 +328,7 @@ def heal(geometry: PoreGeometry, law: FlowLaw, history: TemperatureHistory, *,
             where = table.datum_text()
     else:
         run = _nonlinear(geometry, fr, rtol, prof_xi, progress, datum, time_budget)
+        _check_profiles_reached(prof_t, prof_xi, float(np.max(run.events)), fr[-1])
         xi = run.events
         xi_curve, d_curve = run.xi, run.depth
         for t, x in zip(prof_t, prof_xi, strict=True):
@@ -326,7 +336,12 @@ def heal(geometry: PoreGeometry, law: FlowLaw, history: TemperatureHistory, *,
         where = _DATUM_TEXT[datum].format(S=(geometry.S0 or 10 * a0) / a0)
         notes.append(f"volume drift {run.volume_drift:.1e} V0; {run.steps} steps, up to "
                      f"{run.max_nodes} nodes")
+    _check_profiles_reached(prof_t, prof_xi, float(np.max(xi)), fr[-1])
     t = history.time_at(law, xi)
+    if not np.all(np.isfinite(t) & (t > 0)):
+        raise HealingError(f"the healing times {', '.join(f'{v:.4g}' for v in t)} s are not "
+                           "finite and positive: the flow law or the history leaves the range "
+                           "a time can be computed in")
     t_curve = history.time_at(law, xi_curve)
     tau = xi / geometry.V0 ** (1.0 / 3.0)
     return HealingResult(
@@ -335,6 +350,20 @@ def heal(geometry: PoreGeometry, law: FlowLaw, history: TemperatureHistory, *,
         curve_depth=np.asarray(d_curve, dtype=float), notes=tuple(notes), profiles=shapes,
         datum=where, material=law.describe(),
     )
+
+
+#: Most points of a healing curve: a curve of 10⁵ points resolves any figure.
+MAX_CURVE_POINTS = 100_000
+
+
+def _check_profiles_reached(prof_t, prof_xi, xi_last: float, last: float) -> None:
+    """Refuse profile times after the last requested fraction, where the run stops."""
+    late = [t for t, x in zip(prof_t, prof_xi, strict=True) if x > xi_last * (1 + 1e-9)]
+    if late:
+        raise UsageError(f"profile time {late[0]:g} s lies after the pore reaches {last:g} "
+                         "healing, where the computation stops (only what is asked is "
+                         "computed); ask for a later fraction with --healed, or an earlier "
+                         "profile time")
 
 
 #: How each datum of the bounded levels reads in an output.

@@ -21,7 +21,7 @@ import numpy as np
 
 from plgafit.card import arrhenius_parameters
 from plgafit.constants import ZERO_CELSIUS
-from plgafit.errors import ExtrapolationWarning, LoaderError, UsageError
+from plgafit.errors import ExtrapolationWarning, HealingError, LoaderError, UsageError
 from plgafit.io.history import read_history
 from plgafit.models.arrhenius import ln_tau, ln_tau_from_prefactor
 from plgafit.models.viscoelastic import ln_shear_viscosity
@@ -37,6 +37,14 @@ PLAUSIBLE_MARGIN = 20.0
 PLAUSIBLE_DEFAULT = (223.15, 473.15)
 # Gauss-Legendre nodes for the quadrature of ramps (see _partial).
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(16)
+
+
+#: Hottest breakpoint a history may have, K: a polymer film is ash long before 2000 K, and the
+#: bound keeps 1/T and the ramp quadrature away from overflow.
+MAX_TEMPERATURE = 2000.0
+#: Largest |ln μ| (μ in Pa s) a healing time is computed from: e^±690 keeps μ, γ/μ and the
+#: times within a double (up to e^709), with the margin of γ and of the geometry.
+LN_VISCOSITY_MAX = 690.0
 
 
 def _check_T(T) -> np.ndarray:
@@ -220,11 +228,27 @@ class FlowLaw:
         return self.viscosity.ln(T)
 
     def rate(self, T) -> np.ndarray:
-        """γ/μ at temperature(s) T (K), m/s, in log space."""
+        """γ/μ at temperature(s) T (K), m/s, in log space.
+
+        Raises
+        ------
+        HealingError
+            Where ln μ lies beyond ±:data:`LN_VISCOSITY_MAX`: a viscosity law extrapolated so
+            far that μ, and the healing time, leave the range of a double (0 s or infinity).
+        """
         T = _check_T(T)
         if self.gamma_over_eta is not None:
             return np.full_like(T, self.gamma_over_eta)
-        return np.exp(math.log(self.gamma) - self.viscosity.ln(T))
+        ln_mu = np.asarray(self.viscosity.ln(T), dtype=float)
+        bad = ~(np.abs(ln_mu) <= LN_VISCOSITY_MAX)
+        if np.any(bad):
+            i = np.flatnonzero(np.broadcast_to(bad, np.shape(T)))[0]
+            T_bad, ln_bad = np.ravel(T)[i], np.ravel(np.broadcast_to(ln_mu, np.shape(T)))[i]
+            raise HealingError(
+                f"the shear viscosity at {T_bad - ZERO_CELSIUS:.4g} °C is e^{ln_bad:.4g} Pa s, "
+                f"beyond e^±{LN_VISCOSITY_MAX:g}: the viscosity law overflows there, and no "
+                "healing time can be computed (check the card's Arrhenius groups)")
+        return np.exp(math.log(self.gamma) - ln_mu)
 
     def describe(self) -> dict:
         """The material of the run, for outputs (JSON-safe)."""
@@ -267,14 +291,24 @@ class TemperatureHistory:
     temperatures: tuple[float, ...]
 
     def __post_init__(self) -> None:
-        t = np.asarray(self.times, dtype=float)
-        T = np.asarray(self.temperatures, dtype=float)
+        try:
+            t = np.asarray(self.times, dtype=float)
+            T = np.asarray(self.temperatures, dtype=float)
+        except (TypeError, ValueError):
+            raise UsageError("history times and temperatures must be numbers (s and K), not "
+                             f"{type(self.times).__name__} and "
+                             f"{type(self.temperatures).__name__}") from None
+        if t.ndim != 1 or T.ndim != 1:
+            raise UsageError(f"history times and temperatures are sequences of breakpoints, "
+                             f"not arrays of shape {t.shape} and {T.shape}")
         if t.size == 0 or t.size != T.size:
             raise UsageError("a temperature history needs as many times as temperatures")
         if t[0] != 0.0 or np.any(np.diff(t) < 0) or not np.all(np.isfinite(t)):
             raise UsageError("history times must start at 0 s and never decrease")
-        if np.any(T <= 0) or not np.all(np.isfinite(T)):
-            raise UsageError("history temperatures must be finite and above 0 K")
+        bad = ~((T > 0) & (T <= MAX_TEMPERATURE))
+        if np.any(bad):
+            raise UsageError(f"history temperatures must be finite and in (0, "
+                             f"{MAX_TEMPERATURE:g}] K; found {T[bad][0]:.4g} K")
 
     @classmethod
     def read(cls, path) -> TemperatureHistory:
@@ -320,10 +354,24 @@ class TemperatureHistory:
         return np.interp(np.asarray(t, dtype=float), self.times, self.temperatures)
 
     def _segment_integrals(self, law: FlowLaw) -> np.ndarray:
-        """∫ γ/μ dt over each breakpoint interval (see :func:`_partial`)."""
-        t, T = self.times, self.temperatures
-        return np.array([_partial(law, t[k], T[k], t[k + 1], T[k + 1], t[k + 1])
-                         for k in range(len(t) - 1)])
+        """∫ γ/μ dt over each breakpoint interval (see :func:`_partial`).
+
+        Segments spanning at most 1 K (holds, and the small steps of a logged history) are
+        integrated together, by the same 16-point rule as :func:`_partial`; only wider ramps
+        are cut into pieces one at a time, so a logged history of 10⁶ breakpoints costs one
+        vectorised pass.
+        """
+        t = np.asarray(self.times, dtype=float)
+        T = np.asarray(self.temperatures, dtype=float)
+        if t.size < 2:
+            return np.zeros(0)
+        a, b, Ta, Tb = t[:-1], t[1:], T[:-1], T[1:]
+        half = 0.5 * (b - a)
+        T_nodes = 0.5 * (Ta + Tb)[:, None] + 0.5 * (Tb - Ta)[:, None] * _GL_X[None, :]
+        out = half * (law.rate(T_nodes) @ _GL_W)
+        for k in np.flatnonzero(np.abs(Tb - Ta) > 1.0):
+            out[k] = _partial(law, a[k], Ta[k], b[k], Tb[k], b[k])
+        return out
 
     def _cumulative(self, law: FlowLaw) -> tuple[np.ndarray, np.ndarray]:
         """Breakpoint times and ξ at each breakpoint (warning if η is extrapolated)."""

@@ -15,7 +15,6 @@ Row numbers in messages are Excel row numbers; the sheet is named in the path.
 from __future__ import annotations
 
 import hashlib
-import io
 import itertools
 from pathlib import Path
 
@@ -23,6 +22,7 @@ import numpy as np
 
 from plgafit.errors import LoaderError
 from plgafit.io._table import ArrayBlock
+from plgafit.io._workbook import Workbook, read_workbook
 from plgafit.io.columns import find_column
 from plgafit.io.detect import geometry_from
 from plgafit.io.parsed import ParsedFile, RawStep
@@ -30,19 +30,14 @@ from plgafit.io.table import _check_duplicates, _is_unit_row, split_name_unit
 from plgafit.types import KINDS
 
 
-def _rows(book, sheet: str) -> list[list]:
-    return book.get_sheet_by_name(sheet).to_python()
+def _rows(book: Workbook, sheet: str) -> list[list]:
+    return book.rows(sheet)
 
 
 def read(path: Path, raw: bytes, format: str | None = None) -> ParsedFile:
-    """Open a workbook and dispatch on its sheets."""
-    from python_calamine import CalamineWorkbook
-
-    try:
-        book = CalamineWorkbook.from_filelike(io.BytesIO(raw))
-    except Exception as exc:  # calamine raises its own error types for damaged files
-        raise LoaderError(path, f"not a readable Excel workbook: {exc}",
-                          expected="an .xls or .xlsx file") from None
+    """Open a workbook (within the budgets of :mod:`plgafit.io._workbook`) and dispatch on its
+    sheets."""
+    book = read_workbook(path, raw)
     sheets = book.sheet_names
     pf = ParsedFile(text=None, path=str(path), sha256=hashlib.sha256(raw).hexdigest(),
                     size=len(raw), format="table", encoding="excel", steps=[])

@@ -41,6 +41,9 @@ def read(text: TextFile) -> ParsedFile:
     except json.JSONDecodeError as exc:
         raise text.error(f"invalid JSON: {exc.msg}", line=exc.lineno,
                          column_index=exc.colno, expected="a TRIOS JSON export") from None
+    except RecursionError:
+        raise text.error("JSON nested too deeply to be an export (over ~1000 levels)",
+                         expected="a TRIOS JSON export") from None
     if not isinstance(doc, dict) or "Results" not in doc:
         raise text.error("JSON without 'Results'", expected="a TRIOS JSON export (Results, "
                          "Procedure, Sample)")
