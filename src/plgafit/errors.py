@@ -61,8 +61,15 @@ class UsageError(PlgafitError, ValueError):
     exit_code = 2
 
 
-#: Longest ``found`` text a message prints, characters.
-_FOUND_MAX = 200
+#: Longest part (message, found, expected) a loader message prints, characters: a damaged
+#: header of megabytes is named, not printed.
+_PART_MAX = 300
+
+
+def _shorten(text: str) -> str:
+    if len(text) <= _PART_MAX:
+        return text
+    return f"{text[:_PART_MAX - 40]}... ({len(text)} characters)"
 
 
 class LoaderError(PlgafitError, ValueError):
@@ -104,14 +111,11 @@ class LoaderError(PlgafitError, ValueError):
         self.found = found
         self.expected = expected
         self.reason = message
-        text = f"{format_location(path, line, column, column_index)}: {message}"
+        text = f"{format_location(path, line, column, column_index)}: {_shorten(message)}"
         if found is not None:
-            shown = repr(found)
-            if len(shown) > _FOUND_MAX:  # a line of megabytes is named, not printed
-                shown = f"{shown[:_FOUND_MAX - 20]}... ({len(shown)} characters)"
-            text += f"; found {shown}"
+            text += f"; found {_shorten(repr(found))}"
         if expected is not None:
-            text += f"; expected {expected}"
+            text += f"; expected {_shorten(expected)}"
         super().__init__(text)
 
 

@@ -20,7 +20,7 @@ import numpy as np
 import openpyxl
 import pytest
 
-from plgafit.errors import LoaderWarning
+from plgafit.errors import LoaderError, LoaderWarning
 from plgafit.types import DroppedRow
 
 # Relative tolerance of every "exact" SI comparison. The loader parses each decimal literal to a
@@ -679,8 +679,9 @@ def test_V2_values_outside_physical_range_warn(inputs, row, col, value, column):
     rows = [(f, s + "e6", lo + "e6", T) for f, s, lo, T in DMA_ROWS]
     rows = replace_cell(rows, row, col, repr(value))
     path = inputs.write("range.csv", table(DMA_KIND, header, rows))
-    with pytest.warns(LoaderWarning, match="outside the physical range"):
+    with pytest.warns(LoaderWarning) as record:  # 1e-320 is also named as subnormal (below)
         m = inputs.load(path)
+    assert any("outside the physical range" in str(w.message) for w in record)
     assert any(f"column '{column}'" in w and "outside the physical range" in w
                for w in m.meta.warnings)
     step = m.steps[0]
@@ -905,3 +906,58 @@ def test_V8_isolated_negative_loss_modulus_warns(inputs):
         m = inputs.load(path)
     assert any("negative value" in w and "line 5" in w for w in m.meta.warnings)
     assert_si(m.steps[0].loss, [1.0e8, -5.0e5, 1.5e8])  # MPa x 1e6
+
+
+@pytest.mark.parametrize("token", ["1e-400", "-2.5E-0400", "7e-1000"])
+def test_V2_a_number_that_underflows_to_zero_is_an_error_at_its_cell(inputs, token):
+    # issue 10: pandas read 1e-400 as 0.0 and nothing said so
+    path = inputs.write("tiny.csv", sr_text(replace_cell(SR_ROWS, 1, 1, token)))
+    exc = inputs.error(path, line=5, column="stress")
+    assert "below the smallest double" in str(exc) and token in str(exc)
+
+
+def test_V2_a_subnormal_number_warns_with_its_line(inputs):
+    # 1e-320 is a double, but a subnormal one with 4 significant digits of 17
+    path = inputs.write("subnormal.csv", sr_text(replace_cell(SR_ROWS, 2, 1, "1.5e-320")))
+    with pytest.warns(LoaderWarning) as record:  # the modulus is out of range too
+        m = inputs.load(path)
+    assert any("line 6, column 'stress': 1.5e-320" in str(w.message) for w in record)
+    assert m.steps[0].stress[2] == pytest.approx(1.5e-320 * 1e6, rel=1e-3)  # kept as read
+
+
+# ================================================================================================
+# F14 wrong encodings, characters that look like digits, megabyte lines
+
+
+def test_F14_a_lone_surrogate_in_utf16_is_named_with_its_line(inputs):
+    # issue 10: a UnicodeDecodeError escaped; the CLI reported an internal error
+    good = sr_text().encode("utf-16-le")
+    at = good.index("0.75".encode("utf-16-le"))          # line 6
+    path = inputs.write("surrogate.csv", b"\xff\xfe" + good[:at] + b"\x00\xd8" + good[at + 2:])
+    exc = inputs.error(path, line=6)
+    assert "illegal UTF-16 surrogate" in str(exc)
+
+
+@pytest.mark.parametrize("cell", ["\u0667.5", "\u00a01.0", "1.0\u2007", "\uff11.0"],
+                         ids=["arabic-indic-digit", "no-break-space", "figure-space",
+                              "fullwidth-digit"])
+def test_F14_a_character_that_only_looks_numeric_is_named_at_its_cell(inputs, cell):
+    # issue 10: Python's \d and \s match these, pandas does not: the error named the first line
+    # of the numeric block instead of the cell
+    path = inputs.write("lookalike.csv", sr_text(replace_cell(SR_ROWS, 2, 1, cell)))
+    exc = inputs.error(path, line=6, column="stress")
+    assert "not a number" in str(exc)
+
+
+def test_F14_a_header_of_megabytes_is_refused_in_linear_time(inputs):
+    # issue 10: a 4 MB line took 18 s; each alias lookup normalised the whole name again
+    import time
+
+    name = "angle " * 700_000
+    path = inputs.write("long.csv", CA_KIND + name + "\n" + "70.5\n71.0\n")
+    started = time.perf_counter()
+    with pytest.raises(LoaderError) as caught:
+        inputs.load(path)
+    # ~0.3 s here for 4.2 MB; 5 s fails the quadratic behaviour (18 s) with room for CI
+    assert time.perf_counter() - started < 5.0
+    assert len(str(caught.value)) < 1000  # the name is shortened, not printed whole

@@ -31,11 +31,23 @@ MISSING_TOKENS = (
     "None", "-1.#IND", "1.#IND", "-1.#QNAN", "1.#QNAN", "-nan", "OVER", "UNDER", "Overflow",
 )
 _MISSING = frozenset(MISSING_TOKENS)
-_FLOAT_POINT = re.compile(r"^\s*[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?\s*$")
-_FLOAT_COMMA = re.compile(r"^\s*[+-]?(?:\d+,?\d*|,\d+)(?:[eE][+-]?\d+)?\s*$")
-_THOUSANDS_DOT = re.compile(r"^\s*[+-]?\d{1,3}(?:\.\d{3})+(?:,\d*)?(?:[eE][+-]?\d+)?\s*$")
-_INF = re.compile(r"^\s*[+-]?(?:inf|infinity)\s*$", re.IGNORECASE)
+# ASCII only: a parser reads "0-9" and " \t", so a Unicode digit (٧) or a no-break space in a
+# cell must fail these patterns too, and be named at its own line and column.
+_FLOAT_POINT = re.compile(r"^\s*[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?\s*$", re.ASCII)
+_FLOAT_COMMA = re.compile(r"^\s*[+-]?(?:\d+,?\d*|,\d+)(?:[eE][+-]?\d+)?\s*$", re.ASCII)
+_THOUSANDS_DOT = re.compile(r"^\s*[+-]?\d{1,3}(?:\.\d{3})+(?:,\d*)?(?:[eE][+-]?\d+)?\s*$",
+                            re.ASCII)
+_INF = re.compile(r"^\s*[+-]?(?:inf|infinity)\s*$", re.IGNORECASE | re.ASCII)
+#: What str.strip() may remove from a cell before it is judged: ASCII blanks only.
+_BLANKS = " \t\r\n\f\v"
 _COMMA_NUMBER = re.compile(rb"(?:^|[;\t ])[+-]?\d+,\d+(?:[eE][+-]?\d+)?(?=$|[;\t ])", re.M)
+#: The exponent of a number below 1e-307, after its "e-" or "E-": it may underflow a double.
+#: Each pattern starts with a literal, which the regular-expression engine finds by fast search
+#: (0.5 s for 66 MB of exponent-dense text here, against 33 s for a pattern of whole numbers).
+_TINY_EXPONENTS = tuple(re.compile(e + rb"(?:30[89]|3[1-9]\d|[4-9]\d\d|[1-9]\d{3,}|0+[1-9]\d\d)")
+                        for e in (rb"e-", rb"E-"))
+_NUMBER_BYTES = frozenset(b"0123456789+-")
+_SMALLEST_NORMAL = float(np.finfo(float).tiny)
 _POINT_NUMBER = re.compile(rb"(?:^|[;\t ,])[+-]?\d*\.\d+(?:[eE][+-]?\d+)?(?=$|[;\t ,])", re.M)
 
 
@@ -93,6 +105,7 @@ class ParsedBlock:
     dropped: tuple[tuple[int, str], ...] = ()
     decimal: str = "."
     thousands: str | None = None
+    warnings: tuple[str, ...] = ()
 
 
 @dataclass
@@ -276,7 +289,49 @@ class Block:
             self.text.path.name, n, len(indices), time.perf_counter() - t0,
         )
         dropped.sort()
-        return ParsedBlock(cols, lines, tuple(dropped), decimal, thousands)
+        tiny = self._tiny_numbers(indices, offset, decimal)
+        return ParsedBlock(cols, lines, tuple(dropped), decimal, thousands, tiny)
+
+    def _tiny_numbers(self, indices: list[int], offset: int, decimal: str) -> tuple[str, ...]:
+        """Numbers below the range of a double (BAD_INPUTS.md V2), found in the text itself.
+
+        One regular-expression pass over the block, which finds nothing in a sound file. A
+        number that reads as 0 (1e-400) is an error at its line and column: the parser would
+        silently write 0. A subnormal one (1e-320, precision lost) is returned as a warning.
+        """
+        data = self.text.data
+        number_bytes = _NUMBER_BYTES | {ord(decimal)}
+        found = []
+        matches = (m for pattern, literal in zip(_TINY_EXPONENTS, (b"e-", b"E-"), strict=True)
+                   if data.find(literal, self.start, self.stop) >= 0
+                   for m in pattern.finditer(data, self.start, self.stop))
+        for m in matches:
+            first = m.start()
+            while first > self.start and data[first - 1] in number_bytes:
+                first -= 1
+            token = data[first:m.end()].decode("ascii")
+            try:
+                x = float(token.replace(",", "."))
+            except ValueError:
+                continue  # not a number (the parser judged the cell already)
+            if x != 0.0 and abs(x) >= _SMALLEST_NORMAL:
+                continue
+            start = data.rfind(b"\n", 0, first) + 1
+            field = len(self._split(data[start:first].decode("utf-8", "replace") + "x")) - 1
+            i = field - offset
+            if i not in indices:
+                continue  # a column that is not read
+            line = self.text.line_number(first)
+            if x == 0.0:
+                raise self.text.error("number below the smallest double: it would read as 0",
+                                      line=line, column=self.names[i], column_index=field + 1,
+                                      found=token, expected="a number above 2.2e-308 in size")
+            found.append(f"line {line}, column '{self.names[i]}': {token}")
+        if not found:
+            return ()
+        more = f" and {len(found) - 3} more" if len(found) > 3 else ""
+        return (f"{len(found)} number(s) below the smallest normal double (2.2e-308), which "
+                f"keep few significant digits: {'; '.join(found[:3])}{more}",)
 
     def read_labels(self, indices: list[int]) -> dict[int, list[str]]:
         """Read text columns (sample names, positions) as stripped strings, one per data row."""
@@ -315,7 +370,7 @@ class Block:
                 continue
             fields = self._split(txt)
             for i in indices:
-                tok = fields[i + offset].strip() if i + offset < len(fields) else ""
+                tok = fields[i + offset].strip(_BLANKS) if i + offset < len(fields) else ""
                 if "." in tok and not _THOUSANDS_DOT.match(tok):
                     raise self.text.error(
                         "mixed decimal marks: a decimal point in a file whose numbers use a "
@@ -360,7 +415,7 @@ class Block:
                     line=lineno, found=txt[:80], expected=f"{expected_fields} fields per row",
                 )
             for i in indices:
-                tok = fields[i + offset].strip()
+                tok = fields[i + offset].strip(_BLANKS)
                 if tok in _MISSING:
                     if nan_policy == "omit":
                         continue
@@ -409,7 +464,7 @@ class Block:
                                expected="delimited numbers")
 
 
-_COMMA_FLOAT = re.compile(r"^[+-]?\d+,\d+(?:[eE][+-]?\d+)?$")
+_COMMA_FLOAT = re.compile(r"^[+-]?\d+,\d+(?:[eE][+-]?\d+)?$", re.ASCII)
 
 
 @dataclass
@@ -479,7 +534,7 @@ class ArrayBlock:
             if np.isnan(x):
                 return self._missing(i, k, "NaN", nan_policy)
             return x
-        s = "" if v is None else str(v).strip()
+        s = "" if v is None else str(v).strip(_BLANKS)
         if s in _MISSING:
             return self._missing(i, k, s, nan_policy)
         if _FLOAT_POINT.match(s):

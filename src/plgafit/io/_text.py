@@ -297,7 +297,14 @@ def read_text_file(path: str | Path, raw=None, eager: bool = False) -> TextFile:
         raw = raw[:]  # a memory map, but this file needs the whole-file decoding path
 
     if encoding in ("utf-16-le", "utf-16-be"):
-        text = raw.decode(encoding, errors="strict" if len(raw) % 2 == 0 else "replace")
+        try:
+            text = raw.decode(encoding, errors="strict" if len(raw) % 2 == 0 else "replace")
+        except UnicodeDecodeError as exc:  # a lone surrogate: damaged UTF-16
+            good = raw[: exc.start - exc.start % 2].decode(encoding, errors="replace")
+            raise LoaderError(
+                path, f"invalid {encoding.upper()} at byte offset {exc.start} ({exc.reason})",
+                line=good.count("\n") + 1, found=raw[exc.start : exc.end],
+                expected=f"valid {encoding.upper()} text") from None
         if text.startswith("\ufeff"):
             text = text[1:]
         if "\x00" in text:

@@ -91,8 +91,10 @@ def build(pf: ParsedFile, kind: str | None, *, nan_policy: str = "raise",
     return steps(meta)
 
 
-def _dropped(parsed: ParsedBlock) -> list[DroppedRow]:
-    """The rows the parser dropped, with the reason."""
+def _dropped(pf: ParsedFile, parsed: ParsedBlock) -> list[DroppedRow]:
+    """The rows the parser dropped, with the reason; its warnings are issued on the way."""
+    for message in parsed.warnings:
+        warn(pf, message)
     return [DroppedRow(line, reason) for line, reason in parsed.dropped]
 
 
@@ -202,7 +204,7 @@ def _build_relaxation(pf, nan_policy, column_map):
             nominal_strain=float("nan") if nominal_strain is None else nominal_strain,
         ))
         columns += c.used
-        dropped += _dropped(parsed)
+        dropped += _dropped(pf, parsed)
     return (lambda meta: StressRelaxation(meta=meta, relaxations=tuple(out))), columns, dropped
 
 
@@ -264,7 +266,7 @@ def _build_temperature_sweep(pf, nan_policy, column_map):
         ))
         pf.extra.setdefault("frequency_Hz", f"{nominal:g}")
         columns += c.used
-        dropped += _dropped(parsed)
+        dropped += _dropped(pf, parsed)
     return (lambda meta: DMATemperatureSweep(meta=meta, ramps=tuple(out))), columns, dropped
 
 
@@ -307,7 +309,7 @@ def _build_frequency_sweep(pf, nan_policy, column_map):
             storage=storage[order], loss=loss[order], tan_delta=tan[order], temperature=T[order],
         ))
         columns += c.used
-        dropped += _dropped(parsed)
+        dropped += _dropped(pf, parsed)
     return (lambda meta: DMAFrequencySweep(meta=meta, sweeps=tuple(out))), columns, dropped
 
 
@@ -369,7 +371,7 @@ def _build_contact_angle(pf, nan_policy, column_map):
             position=labels.get("position", blank), liquid=liquid,
         ))
         columns += c.used
-        dropped += _dropped(parsed)
+        dropped += _dropped(pf, parsed)
     if len(steps) != 1:
         merged = _merge_contact_steps(steps)
     else:
@@ -418,7 +420,7 @@ def _build_tga(pf, nan_policy, column_map):
                      else np.full(n, np.nan))
         lines_all.append(parsed.lines)
         columns += c.used
-        dropped += _dropped(parsed)
+        dropped += _dropped(pf, parsed)
     t = np.concatenate(times)
     T = np.concatenate(temps)
     m = np.concatenate(masses)

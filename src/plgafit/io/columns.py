@@ -70,7 +70,14 @@ LABELS = {
 _UNITLESS_OK = {"tan_delta": "1", "angle_left": "°", "angle_right": "°", "angle": "°"}
 
 
+#: Longest column name compared with the aliases: the longest alias has 25 characters, so a
+#: name of megabytes (a damaged header) is skipped at once instead of normalised 20 times.
+_NAME_MAX = 200
+
+
 def _norm(name: str) -> str:
+    if len(name) > _NAME_MAX:
+        return ""
     s = name.strip().replace("′", "'").replace("’", "'").replace("″", "''").replace('"', "''")
     s = re.sub(r"\s+", " ", s.replace("_", " ")).lower()
     return s

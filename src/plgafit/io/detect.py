@@ -81,14 +81,12 @@ def detect_kind(pf: ParsedFile) -> str:
         return "stress_relaxation"
     if "angle" in has:
         return "contact_angle"
-    found = ", ".join(names) or "no columns"
-    if len(found) > 200:  # a header of megabytes is named, not printed
-        found = f"{found[:180]}... ({len(names)} columns)"
     raise UnknownKindError(
         pf.path, "cannot tell which measurement this file holds",
         line=pf.steps[0].block.header_line if pf.steps else None,
-        expected="columns of a stress relaxation, DMA sweep, contact angle or TGA run; "
-        f"found {found}; name the kind with --kind (command line) or kind= (Python)",
+        expected="columns of a stress relaxation, DMA sweep, contact angle or TGA run, or the "
+        "kind named with --kind (command line) or kind= (Python)",
+        found=", ".join(names) or "no columns",
     )
 
 
