@@ -407,3 +407,33 @@ def test_the_shipped_card_lies_inside_every_plausible_range(shipped):
     validate_card(shipped[0])
     v = shipped[0]["viscoelastic"]
     assert 1e9 < v["E_s"]["value"] < 1e12 and 1e5 < v["tau_s"]["Q"]["value"] < 2e6
+
+
+def test_the_cli_temperature_range_is_the_schemas():
+    # the card's TEMPERATURE_RANGE guards --prony-temperature and export-prony --temperature;
+    # it must be the range the schema enforces, or a refused option would pass or vice versa
+    from plgafit.card import TEMPERATURE_RANGE, schema
+
+    s = schema()
+    lo, hi = TEMPERATURE_RANGE
+    for where in (s["$defs"]["arrhenius"]["properties"]["T_ref"],
+                  s["properties"]["prony"]["properties"]["reference_temperature"]):
+        value = where["properties"]["value"]
+        assert (value["minimum"], value["maximum"]) == (lo, hi)
+
+
+@pytest.mark.parametrize("argv", [
+    ["card", "data/plga-dry", "-o", "{tmp}/card.json", "--prony-temperature", "2000"],
+    ["export-prony", "{card}", "--format", "csv", "--temperature", "-250"],
+])
+def test_temperature_options_outside_the_card_range_are_usage_errors(shipped, tmp_path, capsys,
+                                                                    argv, monkeypatch):
+    from plgafit.cli import main
+    from tests.conftest import ROOT
+
+    monkeypatch.chdir(ROOT)
+    card = write_card(shipped[0], tmp_path / "in.json")
+    argv = [a.format(tmp=tmp_path, card=card) for a in argv]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "within -223.15 to 726.85 °C" in err[0], err

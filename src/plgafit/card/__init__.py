@@ -27,6 +27,7 @@ from plgafit.errors import CardError
 __all__ = [
     "SCHEMA_NAME",
     "SCHEMA_VERSION",
+    "TEMPERATURE_RANGE",
     "arrhenius_group",
     "arrhenius_parameters",
     "card_text",
@@ -40,6 +41,8 @@ __all__ = [
     "write_card",
 ]
 
+#: Temperatures a card may hold, K (the schema's plausible range of every temperature).
+TEMPERATURE_RANGE = (50.0, 1000.0)
 SCHEMA_NAME = "plgafit.material-card"
 SCHEMA_VERSION = 1
 _SCHEMA_FILE = "material-card-1.schema.json"

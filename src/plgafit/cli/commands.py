@@ -79,7 +79,8 @@ def cmd_synth(args) -> int:
     return 0
 
 
-def _celsius_to_K(text: str | None) -> float | None:
+def _celsius_to_K(text: str | None, option: str | None = None) -> float | None:
+    """A temperature option in °C, in K; with ``option``, inside the card's plausible range."""
     import math
 
     if text is None:
@@ -90,6 +91,14 @@ def _celsius_to_K(text: str | None) -> float | None:
         raise UsageError(f"a temperature in °C was expected, not {text!r}") from None
     if not math.isfinite(T) or T <= 0:
         raise UsageError(f"temperature {text} °C is not a finite temperature above 0 K")
+    if option is not None:
+        from plgafit.card import TEMPERATURE_RANGE
+
+        lo, hi = TEMPERATURE_RANGE
+        if not lo <= T <= hi:
+            raise UsageError(f"{option} {text}: a temperature in °C within "
+                             f"{lo - ZERO_CELSIUS:g} to {hi - ZERO_CELSIUS:g} °C, the range a "
+                             "card holds, was expected")
     return T
 
 
@@ -107,7 +116,8 @@ def cmd_card(args) -> int:
     report_path = out.with_suffix(".report.txt")
     for path in (out, report_path):
         check_output(path)  # before any work: never over an input (BAD_INPUTS.md O4)
-    card, fits = characterize(args.paths, prony_temperature=_celsius_to_K(args.prony_temperature),
+    prony_T = _celsius_to_K(args.prony_temperature, "--prony-temperature")
+    card, fits = characterize(args.paths, prony_temperature=prony_T,
                               E_inf=args.E_inf, kinds=_kinds(args),
                               hold_starts=_hold_starts(args))
     report = card_report(card, fits)
@@ -196,8 +206,9 @@ def cmd_export(args) -> int:
         check_output(args.output)  # before any work
     card = load_card(args.card)
     effects: list = []
-    text = export_prony(card, args.format, temperature=_celsius_to_K(args.temperature),
-                        output=args.output, E_inf=args.E_inf, effects=effects)
+    temperature = _celsius_to_K(args.temperature, "--temperature")
+    text = export_prony(card, args.format, temperature=temperature, output=args.output,
+                        E_inf=args.E_inf, effects=effects)
     if args.output is None:
         sys.stdout.write(text)
     else:
