@@ -437,3 +437,20 @@ def test_temperature_options_outside_the_card_range_are_usage_errors(shipped, tm
     assert main(argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "within -223.15 to 726.85 °C" in err[0], err
+
+
+@pytest.mark.parametrize(("dof", "k"), [
+    # t(0.97725, ν)/2 from tabulated Student quantiles, independent of scipy: ν = 1 has the
+    # closed form tan(π (p − 1/2))/2; ν = 2 has t = (2p − 1) sqrt(2/(1 − (2p − 1)²))
+    (1.0, math.tan(math.pi * (0.977249868051821 - 0.5)) / 2.0),
+    (2.0, (2 * 0.977249868051821 - 1) * math.sqrt(2 / (1 - (2 * 0.977249868051821 - 1) ** 2))
+     / 2.0),
+    (None, 1.0),
+    (math.inf, 1.0),
+])
+def test_coverage_factor_is_the_student_quantile_over_the_normal_one(dof, k):
+    from plgafit.card import coverage_factor
+
+    # closed forms of the t distribution's quantile for ν = 1 (Cauchy) and ν = 2; Φ(2) =
+    # 0.977249868051821 to 15 digits, so 1e-12 is the rounding of these expressions
+    assert coverage_factor(dof) == pytest.approx(k, rel=1e-12)

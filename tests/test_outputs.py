@@ -1,12 +1,18 @@
 """Outputs never replace an input, re-runs skip their own outputs, and every error names the
 path the user gave (BAD_INPUTS.md O4, O5; issue 8 §3 "Data lost")."""
 
+import errno
 import hashlib
 import json
 import os
 import shutil
+import signal
+import subprocess
+import sys
+import time
 import warnings
 
+import numpy as np
 import pytest
 
 from plgafit.cli import main
@@ -162,3 +168,79 @@ def test_an_unexpected_exception_is_one_line_and_writes_nothing(data, monkeypatc
     assert err == [e for e in err if e.startswith("plgafit:")] and len(err) == 1
     assert "internal error in 'card'" in err[0] and "RecursionError" in err[0]
     assert not out.exists() and not out.with_suffix(".report.txt").exists()
+
+
+# issue 10 §1: output safety under a full disk, a refused folder, a kill, and a second writer
+def _leftovers(folder):
+    return sorted(p.name for p in folder.iterdir() if p.name.endswith(".tmp"))
+
+
+@pytest.mark.parametrize(("where", "error"), [
+    ("os.fsync", OSError(errno.ENOSPC, "No space left on device")),
+    ("tempfile.mkstemp", PermissionError(errno.EACCES, "Permission denied")),
+])
+def test_a_full_disk_or_a_refused_folder_names_the_path_and_keeps_the_old_file(
+        card, tmp_path, capsys, monkeypatch, where, error):
+    # the failures of a real disk, raised where the OS raises them: the temporary file goes, the
+    # old export stays byte for byte, and the message names the path as given (as root, a real
+    # read-only folder cannot be made, hence the refused mkstemp)
+    out = tmp_path / "p.csv"
+    assert main(["export-prony", str(card), "--format", "csv", "-o", str(out)]) == 0
+    before = out.read_bytes()
+    module, name = where.split(".")
+
+    def fail(*args, **kwargs):
+        raise error
+
+    monkeypatch.setattr(f"{module}.{name}", fail)
+    assert main(["export-prony", str(card), "--format", "abaqus", "-o", str(out)]) == 1
+    line = _one_error_line(capsys)
+    assert str(out) in line and error.strerror in line and ".tmp" not in line
+    assert out.read_bytes() == before and _leftovers(tmp_path) == []
+
+
+_WRITER = """
+import sys
+from plgafit.atomic import write_bytes_atomic
+target, fill, n = sys.argv[1], sys.argv[2].encode(), int(sys.argv[3])
+for i in range(n):
+    write_bytes_atomic(target, fill * (1 << 20) + str(i).encode())
+"""
+
+
+def _writer(target, fill: str, n: int):
+    return subprocess.Popen([sys.executable, "-c", _WRITER, str(target), fill, str(n)])
+
+
+def _whole(data: bytes) -> bool:
+    """One writer's complete output: 1 MiB of one letter, then its counter."""
+    head, tail = data[: 1 << 20], data[1 << 20:]
+    return len(set(head)) == 1 and tail.isdigit()
+
+
+@pytest.mark.slow
+def test_a_write_killed_at_any_moment_leaves_the_old_file_or_a_whole_new_one(tmp_path):
+    # SIGKILL gives no chance to clean up: the target must still be one whole version (the
+    # rename is atomic); a hidden temporary file may stay behind, which a folder walk skips
+    target = tmp_path / "card.json"
+    target.write_bytes(b"o" * (1 << 20) + b"0")
+    for delay in np.linspace(0.05, 0.6, 12):
+        proc = _writer(target, "n", 1000)
+        time.sleep(float(delay))
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+        assert _whole(target.read_bytes()), f"a torn file after a kill at {delay:.2f} s"
+
+
+@pytest.mark.slow
+def test_two_writers_of_one_file_never_interleave(tmp_path):
+    target = tmp_path / "card.json"
+    procs = [_writer(target, fill, 60) for fill in "ab"]
+    seen = set()
+    while any(p.poll() is None for p in procs):
+        if target.exists():
+            data = target.read_bytes()
+            assert _whole(data), "a reader saw a mixture of two writers"
+            seen.add(data[:1])
+    assert all(p.returncode == 0 for p in procs)
+    assert _whole(target.read_bytes()) and seen <= {b"a", b"b"}

@@ -65,10 +65,11 @@ def coverage_factor(dof: float | None) -> float:
     """t(0.977, dof)/z(0.977): the factor that makes ± 2 stderr a 95.4 % interval at ``dof``."""
     if dof is None or not math.isfinite(dof):
         return 1.0
-    from scipy.stats import norm, t
+    # scipy.special, not scipy.stats: the same quantiles without ~0.9 s of import
+    from scipy.special import ndtr, ndtri, stdtrit
 
-    p = norm.cdf(2.0)
-    return float(t.ppf(p, dof) / norm.ppf(p))
+    p = ndtr(2.0)
+    return float(stdtrit(dof, p) / ndtri(p))
 
 
 def quantity(value: float, unit: str, stderr: float | None = None,

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from plgafit.errors import LoaderError
-from plgafit.io._text import TextFile, count_lines, in_background
+from plgafit.io._text import TextFile, count_lines, in_background, newlines
 
 logger = logging.getLogger(__name__)
 
@@ -38,6 +38,9 @@ _FLOAT_COMMA = re.compile(r"^\s*[+-]?(?:\d+,?\d*|,\d+)(?:[eE][+-]?\d+)?\s*$", re
 _THOUSANDS_DOT = re.compile(r"^\s*[+-]?\d{1,3}(?:\.\d{3})+(?:,\d*)?(?:[eE][+-]?\d+)?\s*$",
                             re.ASCII)
 _INF = re.compile(r"^\s*[+-]?(?:inf|infinity)\s*$", re.IGNORECASE | re.ASCII)
+#: A line holding only blanks, found from the newline before it: the lines pandas skips with
+#: skip_blank_lines.
+_BLANK_LINE = re.compile(rb"\n[ \t\r\f\v]*(?=\n|\Z)")
 #: What str.strip() may remove from a cell before it is judged: ASCII blanks only.
 _BLANKS = " \t\r\n\f\v"
 _COMMA_NUMBER = re.compile(rb"(?:^|[;\t ])[+-]?\d+,\d+(?:[eE][+-]?\d+)?(?=$|[;\t ])", re.M)
@@ -354,8 +357,20 @@ class Block:
             lines = np.arange(self.first_line, self.first_line + n, dtype=np.int64)
             lines.setflags(write=False)
             return lines
-        lines = [ln for ln, _, txt in self.text.iter_lines(self.start, self.stop) if txt.strip()]
-        return np.asarray(lines[:n], dtype=np.int64)
+        # Blank lines are few (one between steps): find them by one search and number the
+        # rest as a range with those holes, instead of walking every line in Python.
+        data = self.text.data
+        end = data.find(b"\n", self.start, self.stop)
+        first = data[self.start:self.stop if end < 0 else end]
+        blank = [0] if not first.strip(_BLANKS.encode()) else []
+        pos, count = self.start, 0
+        for m in _BLANK_LINE.finditer(data, self.start, self.stop):
+            count += newlines(data, pos, m.start())
+            pos = m.start()
+            blank.append(count + 1)            # the line after this newline is blank
+        keep = np.ones(n_lines, dtype=bool)
+        keep[[b for b in blank if b < n_lines]] = False
+        return (np.flatnonzero(keep)[:n] + self.first_line).astype(np.int64)
 
     def _split(self, text: str) -> list[str]:
         return text.split() if self.delimiter is None else text.split(self.delimiter)
