@@ -411,3 +411,39 @@ def test_from_fit_rejects_other_models():
 
     with pytest.raises(UsageError):
         ArrheniusLaw.from_fit(replace(res, model="sls"))
+
+
+# ---- issue 10 §1: the whole range a lab meets -----------------------------------------------
+
+@pytest.mark.parametrize("Q", [20e3, 100e3, 500e3])
+@pytest.mark.parametrize(("T_lo", "T_hi"), [(0.0, 40.0), (100.0, 250.0), (0.0, 250.0)])
+def test_exact_data_over_the_lab_range_are_recovered(Q, T_lo, T_hi):
+    # 20-500 kJ/mol over 0-250 °C: τ spans up to Q/R (1/273 − 1/523)/ln 10 = 38 decades at
+    # 500 kJ/mol. Exact data: Q to rounding. ln τ is ~100 at 0 °C and the fit is centred, so
+    # the rounding of ln y (1e-14 relative) over a 1/T spread of 1.7e-3 gives Q to ~1e-9.
+    T = np.linspace(T_lo, T_hi, 8) + ZERO_CELSIUS
+    y = tau(T, Q, 1e-20)
+    res = fit_arrhenius(T, y)
+    assert res.values["Q"] == pytest.approx(Q, rel=1e-9)
+    assert math.isfinite(res.values["ln_at_T_ref"]) and res.success
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("Q", [20e3, 500e3])
+@pytest.mark.parametrize("sigma", [0.01, 0.2])
+def test_stderr_coverage_over_the_lab_range(Q, sigma):
+    # 1 % and 20 % scatter in τ, 0-250 °C, 30+ decades at 500 kJ/mol: the truth lies within
+    # 2 stderr in 95.4 % of 1000 fits if the (t-scaled) stderr is right. With 6 dof the
+    # unscaled stderr covers only ~90 %; the card's t(dof)/z factor restores 95.4 %.
+    from plgafit.card import coverage_factor
+
+    rng = np.random.default_rng(int(Q) + int(100 * sigma))
+    T = np.linspace(0.0, 250.0, 8) + ZERO_CELSIUS
+    truth = np.log(tau(T, Q, 1e-20))
+    k = coverage_factor(T.size - 2)
+    hits = 0
+    for _ in range(1000):
+        res = fit_arrhenius(T, np.exp(truth + rng.normal(0.0, sigma, T.size)))
+        hits += abs(res.values["Q"] - Q) <= 2 * k * res.stderr["Q"]
+    # binomial SD at p = 0.954, N = 1000: 0.66 %; 4 SD either side
+    assert 0.954 - 0.027 <= hits / 1000 <= 0.954 + 0.027
