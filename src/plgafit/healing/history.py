@@ -395,22 +395,28 @@ class TemperatureHistory:
         return out
 
     def time_at(self, law: FlowLaw, xi_target) -> np.ndarray:
-        """Inverse of :meth:`xi`: the time (s) at which ξ reaches each target (m)."""
+        """Inverse of :meth:`xi`: the time (s) at which ξ reaches each target (m).
+
+        Targets past the last breakpoint, where the temperature is held, and targets inside a
+        hold are solved in closed form (one rate for all of them); only a target inside a ramp
+        needs a root search.
+        """
         from scipy.optimize import brentq
 
         targets = np.atleast_1d(np.asarray(xi_target, dtype=float))
         knots, cum = self._cumulative(law)
-        out = np.empty_like(targets)
-        for i, x in enumerate(targets):
-            if x <= 0:
-                out[i] = 0.0
-                continue
+        temps = self.temperatures
+        out = np.zeros_like(targets)
+        tail = targets > cum[-1]
+        if np.any(tail):
+            out[tail] = knots[-1] + (targets[tail] - cum[-1]) / float(law.rate(temps[-1]))
+        for i in np.flatnonzero((targets > 0) & ~tail):
+            x = targets[i]
             k = int(np.searchsorted(cum, x)) - 1
-            if k >= knots.size - 1:
-                out[i] = knots[-1] + (x - cum[-1]) / float(law.rate(self.temperatures[-1]))
+            a, b, Ta, Tb = knots[k], knots[k + 1], temps[k], temps[k + 1]
+            if Ta == Tb:
+                out[i] = a + (x - cum[k]) / float(law.rate(Ta))
                 continue
-            a, b = knots[k], knots[k + 1]
-            Ta, Tb = self.temperatures[k], self.temperatures[k + 1]
             out[i] = brentq(lambda s, a=a, b=b, Ta=Ta, Tb=Tb, k=k, x=x:
                             cum[k] + _partial(law, a, Ta, b, Tb, s) - x, a, b, xtol=1e-14,
                             rtol=1e-13)
