@@ -63,7 +63,7 @@ def run(quick: bool, repeat: int) -> str:
             [sys.executable, "-c", _PHASES, str(data)], check=True, capture_output=True,
             text=True).stdout.split()]
     imports, loads, fits, rows = phases
-    verdict = "met" if whole <= 3.0 else "missed"
+    verdict = "not judged (quick run)" if quick else "met" if whole <= 3.0 else "missed"
     return "\n".join([
         f"Dataset: {int(rows):,} rows in 9 files, {size / 2**20:.1f} MiB "
         f"({'relaxation tails thinned after 10 s' if quick else 'every 0.01 s sample'}).",
@@ -75,8 +75,7 @@ def run(quick: bool, repeat: int) -> str:
         f"| load every file (`load_all`) | {loads:.2f} |",
         f"| fit and build the card sections (`build_sections`) | {fits:.2f} |",
         "",
-        f"Target: the whole process in ≤ 3 s for the full dataset: {verdict} ({whole:.2f} s)"
-        + (" (quick run: the target applies to the full dataset)" if quick else "") + ".",
+        f"Target: the whole process in ≤ 3 s for the full dataset: {verdict}.",
     ])
 
 

@@ -11,6 +11,7 @@ interpreter; it was 19-23x when the parser imported plgafit.io and numpy.
 
 from __future__ import annotations
 
+import argparse
 import os
 import re
 import resource
@@ -53,13 +54,17 @@ def _clear_cache() -> None:
 
 
 def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--markdown", action="store_true", help="print a Markdown table")
+    ap.add_argument("--quick", action="store_true",
+                    help="CPU time of 5 runs only, no instruction counts, no cold cache")
+    args = ap.parse_args()
     py = sys.executable
     commands = [("python -c pass", [py, "-c", "pass"]),
                 ("python -c 'import plgafit'", [py, "-c", "import plgafit"]),
                 ("plgafit --help", [str(Path(py).with_name("plgafit")), "--help"])]
-    lines = [__doc__.strip().splitlines()[0], "",
-             f"{'command':<28} {'bytecode':<9} {'Minstr':>8} {'ratio':>6} {'CPU ms':>7}"]
-    for cached in (True, False):
+    rows = []
+    for cached in (True,) if args.quick else (True, False):
         env = dict(os.environ)
         if cached:
             env.pop("PYTHONDONTWRITEBYTECODE", None)
@@ -69,12 +74,29 @@ def main() -> None:
             _clear_cache()
         base = None
         for name, cmd in commands:
-            n = instructions(cmd, env)
+            n = None if args.quick else instructions(cmd, env)
             base = base or n
-            ratio = f"{n / base:6.2f}" if n and base else "     -"
-            lines.append(f"{name:<28} {'cached' if cached else 'none':<9} "
-                         f"{(n or 0) / 1e6:8.1f} {ratio} {1e3 * cpu(cmd, env):7.1f}")
-    _clear_cache()
+            ratio = n / base if n and base else None
+            rows.append((name, "cached" if cached else "none", n, ratio,
+                         1e3 * cpu(cmd, env, 5 if args.quick else 20)))
+    if not args.quick:
+        _clear_cache()
+    if args.markdown:
+        lines = ["| command | bytecode | instructions, M | ratio | CPU, ms |",
+                 "|---|---|---|---|---|"]
+        lines += [f"| `{name}` | {cache} | {'-' if n is None else f'{n / 1e6:.1f}'} | "
+                  f"{'-' if r is None else f'{r:.2f}'} | {ms:.1f} |"
+                  for name, cache, n, r, ms in rows]
+        base_ms = rows[0][4]
+        lines += ["", f"Target: `plgafit --help` under 3x a bare interpreter: "
+                  f"{rows[2][4] / base_ms:.2f}x in CPU time (cached bytecode)."]
+        print("\n".join(lines))
+        return
+    lines = [__doc__.strip().splitlines()[0], "",
+             f"{'command':<28} {'bytecode':<9} {'Minstr':>8} {'ratio':>6} {'CPU ms':>7}"]
+    lines += [f"{name:<28} {cache:<9} {(n or 0) / 1e6:8.1f} "
+              f"{'     -' if r is None else f'{r:6.2f}'} {ms:7.1f}"
+              for name, cache, n, r, ms in rows]
     text = "\n".join(lines) + "\n"
     (Path(__file__).parent / "results" / "cli_startup.txt").write_text(text, encoding="utf-8")
     print(text)

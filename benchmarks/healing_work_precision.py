@@ -17,7 +17,7 @@ their converged errors, t85 against temperature for the wet film (γ/μ0 = 7.9e2
 shear viscosity, Q = 193 kJ/mol) and the dry film from the card of data/plga-dry (μ of Eq. 13).
 
 Writes benchmarks/results/healing_work_precision.{txt,json,png}. About 15 min on 2 cores.
-Usage: python benchmarks/healing_work_precision.py [--reuse | --retable]
+Usage: python benchmarks/healing_work_precision.py [--reuse | --retable | --quick] [--markdown]
 (--reuse: re-plot the json; --retable: re-measure only the table level, after a new table)
 """
 
@@ -125,19 +125,29 @@ def _order(errors, steps) -> list[float]:
     return (np.log(e[:-1] / e[1:]) / np.log(s[1:] / s[:-1])).tolist()
 
 
-def measure() -> dict:
-    data: dict = {"geometries": {}, "fractions": FRACTIONS}
-    for name, (aspect, thickness) in GEOMETRIES.items():
-        log.info("%s: reference n=%d rtol=%g", name, *REFERENCE)
-        ref = _run(aspect, thickness, *REFERENCE)
+#: The quick run (CI smoke): the Fig. 5a pore, two rungs, against a coarser reference.
+QUICK_LADDER = [(8, 3e-3), (12, 1e-3)]
+QUICK_REFERENCE = (16, 3e-4)
+
+
+def measure(quick: bool = False) -> dict:
+    data: dict = {"geometries": {}, "fractions": FRACTIONS, "quick": quick,
+                  "reference": QUICK_REFERENCE if quick else REFERENCE}
+    geometries = {"fig5a": GEOMETRIES["fig5a"]} if quick else GEOMETRIES
+    for name, (aspect, thickness) in geometries.items():
+        log.info("%s: reference n=%d rtol=%g", name, *data["reference"])
+        ref = _run(aspect, thickness, *data["reference"])
         runs = []
-        for n, rtol in LADDER:
+        for n, rtol in QUICK_LADDER if quick else LADDER:
             runs.append(_run(aspect, thickness, n, rtol))
             log.info("%s n=%d rtol=%g: %.1f s", name, n, rtol, runs[-1]["seconds"])
         data["geometries"][name] = {"aspect": aspect, "thickness": thickness,
                                     "reference": ref, "nonlinear": runs,
                                     "linear": _linear(aspect, thickness),
                                     "table": _table(aspect, thickness)}
+    data["table_lookups_per_s"] = _table_speed()
+    if quick:
+        return data
     a, h = GEOMETRIES["fig5a"]
     ref = data["geometries"]["fig5a"]["reference"]["tau"][-1]
     space = [_run(a, h, n, rt) for n, rt in SPACE]
@@ -150,7 +160,6 @@ def measure() -> dict:
                     "error": [r["tau"][-1] / fine_t["tau"][-1] - 1 for r in tim],
                     "steps": [r["steps"] for r in tim]}
     data["time"]["order_in_steps"] = _order(data["time"]["error"], data["time"]["steps"])
-    data["table_lookups_per_s"] = _table_speed()
     data["paper"] = _paper_cases({k: v["reference"] for k, v in data["geometries"].items()})
     return data
 
@@ -158,7 +167,8 @@ def measure() -> dict:
 def report(data: dict) -> str:
     lines = ["Healing work-precision (benchmarks/healing_work_precision.py)",
              f"errors: relative, of tau at fractions {data['fractions']} against the "
-             f"nonlinear run at n={REFERENCE[0]}, rtol={REFERENCE[1]:g}; wall S0 = 10 a0", ""]
+             f"nonlinear run at n={data['reference'][0]}, rtol={data['reference'][1]:g}; "
+             "wall S0 = 10 a0" + (" (quick run)" if data.get("quick") else ""), ""]
     for name, g in data["geometries"].items():
         ref = np.array(g["reference"]["tau"])
         lines.append(f"{name}: a0/b0 = {g['aspect']:.4g}, H0/b0 = {g['thickness']:.4g}; "
@@ -186,6 +196,10 @@ def report(data: dict) -> str:
         else:
             lines.append("  table      outside the grid")
         lines.append("")
+    lines.append(f"Table lookups: {data['table_lookups_per_s']:.3g} per second (vectorised, "
+                 "10^5 random pores and fractions)")
+    if data.get("quick"):
+        return "\n".join(lines) + "\n"
     s, t = data["space"], data["time"]
     lines.append("Convergence on the Fig. 5a pore (tau85):")
     lines.append("  space, rtol = 1e-5, n = " + ", ".join(map(str, s["n"]))
@@ -195,8 +209,6 @@ def report(data: dict) -> str:
                  + ": errors " + ", ".join(f"{x:.2e}" for x in t["error"])
                  + f" (steps {t['steps']}); order in the step count "
                  + ", ".join(f"{x:.2f}" for x in t["order_in_steps"]))
-    lines.append(f"Table lookups: {data['table_lookups_per_s']:.3g} per second (vectorised, "
-                 "10^5 random pores and fractions)")
     p = data["paper"]
     lines.append("")
     lines.append("Paper cases (nonlinear, rtol 1e-3):")
@@ -243,17 +255,27 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--reuse", action="store_true")
     ap.add_argument("--retable", action="store_true")
+    ap.add_argument("--quick", action="store_true",
+                    help="the Fig. 5a pore only, two rungs; writes no results file")
+    ap.add_argument("--markdown", action="store_true", help="print the report for RESULTS.md")
     args = ap.parse_args()
     path = OUT.with_suffix(".json")
-    data = json.loads(path.read_text()) if args.reuse or args.retable else measure()
-    if args.retable:
-        for g in data["geometries"].values():
-            g["table"] = _table(g["aspect"], g["thickness"])
-        data["table_lookups_per_s"] = _table_speed()
-    write_text_atomic(path, json.dumps(data, indent=1) + "\n")
-    write_text_atomic(OUT.with_suffix(".txt"), report(data))
-    write_bytes_atomic(OUT.with_suffix(".png"), plot(data))
-    log.info("%s", report(data))
+    if args.quick:
+        data = measure(quick=True)
+    else:
+        data = json.loads(path.read_text()) if args.reuse or args.retable else measure()
+        if args.retable:
+            for g in data["geometries"].values():
+                g["table"] = _table(g["aspect"], g["thickness"])
+            data["table_lookups_per_s"] = _table_speed()
+        data.setdefault("reference", REFERENCE)
+        write_text_atomic(path, json.dumps(data, indent=1) + "\n")
+        write_text_atomic(OUT.with_suffix(".txt"), report(data))
+        write_bytes_atomic(OUT.with_suffix(".png"), plot(data))
+    if args.markdown:
+        print("```text\n" + report(data).rstrip() + "\n```")
+    else:
+        log.info("%s", report(data))
 
 
 if __name__ == "__main__":
