@@ -239,7 +239,8 @@ def lstsq(X, y, sigma=None, *, names: Sequence[str] | None = None) -> LinearFit:
     X, y, sigma, names = _as_data(X, y, sigma, names)
     n, p = X.shape
     weighted = sigma is not None
-    w = 1.0 / sigma if weighted else np.ones(n)
+    # sigma is _as_data's own copy: the weights take its place
+    w = np.reciprocal(sigma, out=sigma) if weighted else np.ones(n)
     Xw = X * w[:, None]
     yw = y * w
 
@@ -251,9 +252,10 @@ def lstsq(X, y, sigma=None, *, names: Sequence[str] | None = None) -> LinearFit:
     if not np.all(np.isfinite(scale)):
         j = int(np.flatnonzero(~np.isfinite(scale))[0])
         raise FitError(f"lstsq: column '{names[j]}' (#{j + 1}) overflows (norm is inf)")
-    Xs = Xw / scale
+    Xw /= scale  # in place: the scaled design is the only copy of X kept (BAD_INPUTS.md F10)
 
-    Q, R = np.linalg.qr(Xs, mode="reduced")
+    Q, R = np.linalg.qr(Xw, mode="reduced")
+    del Xw
     sv = np.linalg.svd(R, compute_uv=False)
     tol = max(n, p) * _EPS * sv[0]  # numpy.linalg.matrix_rank's default tolerance
     rank = int(np.count_nonzero(sv > tol))
@@ -263,7 +265,9 @@ def lstsq(X, y, sigma=None, *, names: Sequence[str] | None = None) -> LinearFit:
 
     qty = Q.T @ yw
     coef = solve_triangular(R, qty, lower=False) / scale
-    rw = yw - Q @ qty
+    rw = Q @ qty
+    np.subtract(yw, rw, out=rw)
+    del Q
     rss = float(rw @ rw)
     dof = n - p
     # With dof = 0 the residuals vanish whatever the data: that says nothing, so it is not an
@@ -303,7 +307,8 @@ def lstsq(X, y, sigma=None, *, names: Sequence[str] | None = None) -> LinearFit:
     log.debug("lstsq: n=%d p=%d weighted=%s cond=%.3g rss=%.6g exact=%s", n, p, weighted, cond,
               rss, exact)
     return LinearFit(
-        coef=coef, covariance=covariance, stderr=stderr, residuals=rw / w, rss=rss, dof=dof,
+        coef=coef, covariance=covariance, stderr=stderr, residuals=np.divide(rw, w, out=rw),
+        rss=rss, dof=dof,
         residual_sd=residual_sd, condition_number=cond, rank=rank, exact_fit=exact,
         names=names, weighted=weighted, unscaled_covariance=unscaled,
     )

@@ -44,6 +44,7 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
 
 from plgafit.errors import FitError
 from plgafit.fitting._result import FitResult, curve, require_setpoints
@@ -56,11 +57,17 @@ _MIN_POINTS = 8
 _RUN = 5  # consecutive consistent points that open the window
 
 
-def _running_median(y: np.ndarray, half: int) -> np.ndarray:
-    from numpy.lib.stride_tricks import sliding_window_view
+def _running_median(y: np.ndarray, half: int, chunk: int = 1 << 16) -> np.ndarray:
+    """Median of each window of 2 half + 1 readings (edges padded), in chunks of ``chunk``.
 
-    padded = np.pad(y, half, mode="edge")
-    return np.median(sliding_window_view(padded, 2 * half + 1), axis=1)
+    The median of a window view copies it, 2 half + 1 values per reading: chunks bound that
+    copy (7 × 64 Ki × 8 bytes = 3.5 MiB) instead of letting it grow with the file.
+    """
+    windows = sliding_window_view(np.pad(y, half, mode="edge"), 2 * half + 1)
+    out = np.empty(y.size)
+    for i in range(0, y.size, chunk):
+        out[i:i + chunk] = np.median(windows[i:i + chunk], axis=1)
+    return out
 
 
 def noise_model(E: np.ndarray, block: int = 25) -> tuple[float, float]:
@@ -124,7 +131,10 @@ def _sigma_ln(E, a: float, b: float) -> np.ndarray:
 
 
 def _weighted_line(t, y, s):
-    fit = lstsq(np.column_stack([np.ones_like(t), t]), y, sigma=s, names=("ln_E0", "slope"))
+    X = np.empty((t.size, 2))
+    X[:, 0] = 1.0
+    X[:, 1] = t
+    fit = lstsq(X, y, sigma=s, names=("ln_E0", "slope"))
     redchi = fit.rss / fit.dof if fit.dof > 0 else float("nan")
     cov = fit.covariance * (redchi if np.isfinite(redchi) and redchi > 0 else 1.0)
     return fit, cov, redchi
@@ -166,11 +176,21 @@ def relaxation_window(t: np.ndarray, E: np.ndarray) -> dict:
         # a point is judged against the line's prediction there, whose own uncertainty grows
         # as the line is extrapolated back from a window that starts late: without it a late
         # start condemns the good early points and never moves (τ_m 2 % off at 1 % strain)
+        # (written in place: two work arrays however long the file, BAD_INPUTS.md F10)
         tt = tv[:stop]
-        pred_var = cov[0, 0] + 2.0 * tt * cov[0, 1] + tt * tt * cov[1, 1]
-        z = (y[:stop] - (fit.coef[0] + fit.coef[1] * tt)) / np.sqrt(s[:stop] ** 2 + pred_var)
+        z = np.multiply(tt, fit.coef[1])
+        z += fit.coef[0]
+        np.subtract(y[:stop], z, out=z)                   # residual from the line
+        var = np.multiply(tt, cov[1, 1])
+        var += 2.0 * cov[0, 1]
+        var *= tt
+        var += cov[0, 0]                                  # the prediction's own variance
+        var += s[:stop] ** 2
+        np.sqrt(var, out=var)
+        z /= var
         # The first point from which _RUN points in a row lie within 3σ of the line.
-        ok = np.convolve((np.abs(z) <= 3.0).astype(float), np.ones(_RUN), mode="valid") == _RUN
+        ok = sliding_window_view(np.abs(z, out=z) <= 3.0, _RUN).all(axis=1)
+        del z, var
         new = int(np.argmax(ok)) if ok.any() else start
         new = min(new, stop - _MIN_POINTS)
         if new == start:
