@@ -57,3 +57,18 @@ def test_frequency_sweep_with_no_peak_in_range():
     p = fit_loss_peak(step)
     assert p["in_range"] is False and "edge" in p["reason"]
     assert "tau_s" not in p  # nothing invented
+
+
+@pytest.mark.parametrize(("cov", "message"), [
+    # eigenvalues 3 and −1: not a covariance (uncertainties #101 would accept it)
+    (np.array([[1.0, 2.0], [2.0, 1.0]]), "not positive semi-definite"),
+    (np.array([[1.0, 0.5], [0.0, 1.0]]), "not a symmetric matrix"),
+])
+def test_a_covariance_that_is_not_one_is_a_fit_error(cov, message):
+    # BAD_INPUTS N13: a PlgafitError, so the CLI reports it in one line (exit 1, not 3)
+    from plgafit.errors import PlgafitError
+    from plgafit.fitting._result import correlated
+
+    with pytest.raises(FitError, match=message) as caught:
+        correlated({"a": 1.0, "b": 2.0}, cov, ("a", "b"))
+    assert isinstance(caught.value, PlgafitError)

@@ -521,3 +521,19 @@ def test_tga_stderr_coverage_on_realistic_heating_ramps(tmp_path):
         hits["A"].append(abs(res.values["A"] - A) <= 2 * res.stderr["A"])
     rates = {k: float(np.mean(v)) for k, v in hits.items()}
     assert all(0.90 <= r <= 0.99 for r in rates.values()), rates
+
+
+def test_a_start_at_the_minimum_keeps_its_stderr():
+    # BAD_INPUTS N10, the other side of "at start": started exactly at the least-squares
+    # minimum, the solver has nowhere to go and ends at its start. The Jacobian there has full
+    # rank, so the point is a true minimum and its stderr is the one from any other start
+    # (rel 1e-6: the two covariances are evaluated at minima that agree to the solver's 1e-15
+    # tolerances, and the stderr is a square root of their curvature)
+    rng = np.random.default_rng(5)
+    t = np.linspace(0.0, 3600.0, 61)
+    y = solvent_loss(t, 0.017, 5e-4) + rng.normal(0.0, NOISE, t.size)
+    free = fit_solvent_escape(t, y)
+    stuck = fit_solvent_escape(t, y, start={k: free.values[k] for k in ("C1", "A")})
+    assert stuck.flags == ("at start",) and stuck.success
+    for k in ("C1", "A"):
+        assert stuck.stderr[k] == pytest.approx(free.stderr[k], rel=1e-6), k

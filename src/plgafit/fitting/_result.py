@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from plgafit.constants import ZERO_CELSIUS
+from plgafit.errors import FitError
 
 __all__ = ["FLAGS", "FitResult", "correlated", "curve", "json_safe", "require_setpoints"]
 
@@ -97,8 +98,9 @@ def correlated(values: Mapping[str, float], covariance: np.ndarray | None,
                names: tuple[str, ...]) -> dict[str, Any]:
     """:mod:`uncertainties` variables for ``names`` with the given covariance.
 
-    A covariance that is not symmetric positive semi-definite is rejected (BAD_INPUTS.md N13);
-    without a covariance the variables have zero uncertainty.
+    A covariance that is not symmetric positive semi-definite is rejected with a
+    :class:`~plgafit.errors.FitError` (BAD_INPUTS.md N13); without a covariance the variables
+    have NaN uncertainty.
     """
     from uncertainties import correlated_values, ufloat
 
@@ -109,10 +111,10 @@ def correlated(values: Mapping[str, float], covariance: np.ndarray | None,
     cov = np.asarray(covariance, dtype=float)
     if cov.shape != (len(names), len(names)) or not np.allclose(cov, cov.T, rtol=1e-10,
                                                                 atol=0.0):
-        raise ValueError("covariance is not a symmetric matrix of the fitted parameters")
+        raise FitError("covariance is not a symmetric matrix of the fitted parameters")
     w = np.linalg.eigvalsh(cov)
     if w.min() < -1e-12 * max(w.max(), 0.0):
-        raise ValueError(f"covariance is not positive semi-definite (eigenvalue {w.min():.3g})")
+        raise FitError(f"covariance is not positive semi-definite (eigenvalue {w.min():.3g})")
     return dict(zip(names, correlated_values(vals, cov), strict=True))
 
 
