@@ -14,7 +14,14 @@ from scipy.integrate import quad
 
 from plgafit.constants import R
 from plgafit.errors import ExtrapolationWarning, HealingError, UsageError
-from plgafit.healing import ArrheniusViscosity, FlowLaw, PoreGeometry, TemperatureHistory, heal
+from plgafit.healing import (
+    ArrheniusViscosity,
+    FlowLaw,
+    PoreGeometry,
+    ShearViscosity,
+    TemperatureHistory,
+    heal,
+)
 
 # Dry PLGA (Table 1) without its SLS arm: the shear viscosity μ_m = E_m τ_m/3 =
 # 1.5e6 Pa × 6.4e-32 s e^{Q/RT}/3 (PHYSICS.md §5), Q = 206 kJ/mol; γ = 31 mN/m.
@@ -392,5 +399,10 @@ def test_a_viscosity_law_that_overflows_is_a_healing_error_not_0_s():
     # and the healing time was printed as inf (or 0 s for the mirror case) with exit 0
     over = FlowLaw(gamma=31e-3, viscosity=ArrheniusViscosity(
         ln_ref=math.log(1e250), Q=1.9e6, T_ref=900.0))
-    with pytest.raises(HealingError, match=r"at 37 °C is e\^1\d{3} Pa s"):
+    with pytest.raises(HealingError, match=r"at 37 °C is e\^1\d{3} Pa s.*the viscosity law given"):
         heal(_POUR, over, TemperatureHistory.isothermal(310.15), level="sphere")
+    # from a card, the message names the groups by their JSON pointers
+    card_law = FlowLaw(gamma=31e-3, viscosity=ShearViscosity(
+        E_s=1.6e9, E_r=1.5e6, tau_m=(1.9e6, math.log(1e250), 900.0)))
+    with pytest.raises(HealingError, match="/viscoelastic/tau_m"):
+        heal(_POUR, card_law, TemperatureHistory.isothermal(310.15), level="sphere")

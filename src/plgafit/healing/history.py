@@ -67,6 +67,8 @@ class ArrheniusViscosity:
     Q: float
     T_ref: float
     T_range: tuple[float, float] | None = None
+    #: Where the law comes from, for messages.
+    where: str = "the viscosity law given (eta0 and Q)"
     name: str = "eta"
 
     def __post_init__(self) -> None:
@@ -109,6 +111,8 @@ class ShearViscosity:
     tau_s: tuple[float, float, float] | None = None
     T_range: tuple[float, float] | None = None
     name: str = "mu"
+    #: Where the law comes from, for messages (the card's JSON pointers).
+    where: str = "the card's groups /viscoelastic/tau_m and /viscoelastic/tau_s"
 
     def ln(self, T) -> np.ndarray:
         """ln μ(T), μ in Pa s."""
@@ -247,7 +251,7 @@ class FlowLaw:
             raise HealingError(
                 f"the shear viscosity at {T_bad - ZERO_CELSIUS:.4g} °C is e^{ln_bad:.4g} Pa s, "
                 f"beyond e^±{LN_VISCOSITY_MAX:g}: the viscosity law overflows there, and no "
-                "healing time can be computed (check the card's Arrhenius groups)")
+                f"healing time can be computed (check {self.viscosity.where})")
         return np.exp(math.log(self.gamma) - ln_mu)
 
     def describe(self) -> dict:
