@@ -510,17 +510,3 @@ def healing_times(fractions=0.85, H_over_a0: float = math.inf, *, base: str = "f
     out = [_first_crossing(lambda x: eng.axis(x) / d0, 1.0 - fi, 1.0, rtol,
                            f"healing fraction {fi:g}") for fi in f]
     return np.asarray(out)
-
-
-#: Names that moved to :mod:`plgafit.healing.viscoelastic` and are still read from here by
-#: :func:`plgafit.pipeline.long_term_modulus_effect`.
-_MOVED = frozenset({"viscoelastic_healing_times", "viscoelastic_plateau"})
-
-
-def __getattr__(name: str):
-    """Resolve the names of :data:`_MOVED` in :mod:`plgafit.healing.viscoelastic` (PEP 562)."""
-    if name in _MOVED:
-        from plgafit.healing import viscoelastic
-
-        return getattr(viscoelastic, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
