@@ -439,16 +439,24 @@ def surface_profile(r, tau, H_over_a0: float = math.inf, *, base: str = "free-sl
     return out[0] if t.ndim == 0 else out
 
 
-def _first_crossing(fun, target: float, x_scale: float, rtol: float, what: str) -> float:
+def _scan(fun, x_scale: float) -> tuple[np.ndarray, np.ndarray]:
+    """fun on 8 log-spaced points per decade over x_scale·[1e-9, 1e14], and fun(0) = 1."""
+    grid = np.concatenate(([0.0], x_scale * np.logspace(-9, 14, 23 * 8 + 1)))
+    vals = fun(grid)
+    vals[0] = 1.0
+    return grid, vals
+
+
+def _first_crossing(fun, target: float, x_scale: float, rtol: float, what: str,
+                    scan: tuple[np.ndarray, np.ndarray] | None = None) -> float:
     """Smallest x > 0 with fun(x) = target, by a log-spaced scan and brentq; fun(0) = 1.
 
     A crossing counts only if fun falls below ``target`` by more than 1e-12 (rounding noise
     of a depth ratio that tends to the target asymptotically, e.g. D → 0 for f = 1, is not a
-    crossing); the root is then bracketed by the last scan point above the target.
+    crossing); the root is then bracketed by the last scan point above the target. ``scan``,
+    from :func:`_scan`, shares one scan among several targets.
     """
-    grid = np.concatenate(([0.0], x_scale * np.logspace(-9, 14, 23 * 8 + 1)))
-    vals = fun(grid)
-    vals[0] = 1.0
+    grid, vals = _scan(fun, x_scale) if scan is None else scan
     deep = np.nonzero(vals < target - 1e-12)[0]
     if deep.size == 0:
         i = int(np.argmin(vals))
@@ -501,12 +509,17 @@ def healing_times(fractions=0.85, H_over_a0: float = math.inf, *, base: str = "f
 
     Notes
     -----
-    A scan of D on 8 points per decade over τ ∈ [1e-9, 1e14] brackets the first crossing,
-    brentq refines it: one curve evaluation plus ~10 point evaluations per fraction.
+    A scan of D on 8 points per decade over τ ∈ [1e-9, 1e14], made once for all fractions,
+    brackets each first crossing, and brentq refines it: one curve evaluation plus ~10 point
+    evaluations per fraction.
     """
     eng = _engine(profile, H_over_a0, base)
     f = _fractions(fractions)
     d0 = eng.profile.axis_depth
-    out = [_first_crossing(lambda x: eng.axis(x) / d0, 1.0 - fi, 1.0, rtol,
-                           f"healing fraction {fi:g}") for fi in f]
+    def ratio(x):
+        return eng.axis(x) / d0
+
+    scan = _scan(ratio, 1.0)
+    out = [_first_crossing(ratio, 1.0 - fi, 1.0, rtol, f"healing fraction {fi:g}", scan)
+           for fi in f]
     return np.asarray(out)

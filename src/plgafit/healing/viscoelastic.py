@@ -45,6 +45,7 @@ from plgafit.healing.linear import (
     _nodes,
     _panel_width,
     _round_up_pow2,
+    _scan,
     _times,
     growth_factor,
 )
@@ -396,6 +397,10 @@ def viscoelastic_healing_times(fractions, series: PronySeries, gamma: float, a0:
     f = _fractions(fractions)
     d0 = eng.profile.axis_depth
     t_ref = eng.eta0 / (2.0 * eng.c1)  # η0 a0/γ
+    def ratio(x):
+        return eng.axis(x) / d0
+
+    scan = None
     out = []
     for fi in f:
         target = 1.0 - fi
@@ -405,8 +410,9 @@ def viscoelastic_healing_times(fractions, series: PronySeries, gamma: float, a0:
                 f"E_inf = {series.E_inf:.4g} Pa stops healing at the depth ratio "
                 f"{eng.plateau / d0:.6g} > {target:.6g} (elastic equilibrium with the "
                 "capillary stress)")
-        out.append(_first_crossing(lambda x: eng.axis(x) / d0, target, t_ref, rtol,
-                                   f"healing fraction {fi:g}"))
+        scan = _scan(ratio, t_ref) if scan is None else scan
+        out.append(_first_crossing(ratio, target, t_ref, rtol, f"healing fraction {fi:g}",
+                                   scan))
     return np.asarray(out)
 
 
