@@ -127,6 +127,6 @@ def test_the_second_start_converges(name):
 def test_nelson_b2_is_not_significant():
     # N3: Nelson's b2 is certified as 5.6e-9 ± 6.1e-9, a relative SD over 100 %: the data do
     # not fix it, which the stderr must show (the fitters flag it "parameter not significant")
-    d, sol, J, r, check = _solve("Nelson", "start2")
+    d, sol, J, r, _ = _solve("Nelson", "start2")
     cov = _covariance(J, float(r @ r) / d["certified"]["degrees_of_freedom"])
     assert np.sqrt(cov[1, 1]) > abs(sol.x[1])
