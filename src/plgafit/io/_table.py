@@ -9,6 +9,8 @@ block line by line to name the first bad line and column (BAD_INPUTS.md F4-F8, V
 
 from __future__ import annotations
 
+import bisect
+import heapq
 import io
 import logging
 import re
@@ -19,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from plgafit.errors import LoaderError
-from plgafit.io._text import TextFile, count_lines, in_background
+from plgafit.io._text import TextFile, count_lines, in_background, newlines
 
 logger = logging.getLogger(__name__)
 
@@ -31,10 +33,17 @@ MISSING_TOKENS = (
     "None", "-1.#IND", "1.#IND", "-1.#QNAN", "1.#QNAN", "-nan", "OVER", "UNDER", "Overflow",
 )
 _MISSING = frozenset(MISSING_TOKENS)
+#: Columns beyond which a block is parsed column-selectively (:meth:`Block._wide`): the widest
+#: export seen, the TRIOS JSON of FORMATS.md §1.4, has 66 columns, a LIMS export about 30.
+WIDE_TABLE = 256
 # ASCII only: a parser reads "0-9" and " \t", so a Unicode digit (٧) or a no-break space in a
-# cell must fail these patterns too, and be named at its own line and column.
-_FLOAT_POINT = re.compile(r"^\s*[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?\s*$", re.ASCII)
-_FLOAT_COMMA = re.compile(r"^\s*[+-]?(?:\d+,?\d*|,\d+)(?:[eE][+-]?\d+)?\s*$", re.ASCII)
+# cell must fail these patterns too, and be named at its own line and column. Possessive
+# quantifiers (++, *+, ?+): a cell of a million digits and a letter fails in one pass, where
+# "\d+\.?\d*" would try every split of the digits (17 s for 20,000 of them).
+_FLOAT_POINT = re.compile(r"^\s*+[+-]?(?:\d++(?:\.\d*+)?|\.\d++)(?:[eE][+-]?\d++)?+\s*+$",
+                          re.ASCII)
+_FLOAT_COMMA = re.compile(r"^\s*+[+-]?(?:\d++(?:,\d*+)?|,\d++)(?:[eE][+-]?\d++)?+\s*+$",
+                          re.ASCII)
 _THOUSANDS_DOT = re.compile(r"^\s*[+-]?\d{1,3}(?:\.\d{3})+(?:,\d*)?(?:[eE][+-]?\d+)?\s*$",
                             re.ASCII)
 _INF = re.compile(r"^\s*[+-]?(?:inf|infinity)\s*$", re.IGNORECASE | re.ASCII)
@@ -48,6 +57,7 @@ _TINY_EXPONENTS = tuple(re.compile(e + rb"(?:30[89]|3[1-9]\d|[4-9]\d\d|[1-9]\d{3
                         for e in (rb"e-", rb"E-"))
 _NUMBER_BYTES = frozenset(b"0123456789+-")
 _SMALLEST_NORMAL = float(np.finfo(float).tiny)
+_NON_BLANK = re.compile(rb"[^ \t\r\n\f\v]+")
 _POINT_NUMBER = re.compile(rb"(?:^|[;\t ,])[+-]?\d*\.\d+(?:[eE][+-]?\d+)?(?=$|[;\t ,])", re.M)
 
 
@@ -198,6 +208,7 @@ class Block:
             raise self.text.error(
                 "no data rows", line=self.first_line, expected="at least one data row"
             )
+        self._refuse_wide_first_row()
         offset = 1 if self.skip_first_field else 0
         usecols = sorted({i + offset for i in indices})
         t0 = time.perf_counter()
@@ -216,6 +227,8 @@ class Block:
             keep_default_na=False,
             na_values=list(MISSING_TOKENS) if nan_policy == "omit" else [],
         )
+        if self._wide():
+            kwargs["usecols"] = usecols
         if self.delimiter is None:
             kwargs["sep"] = r"\s+"
         else:
@@ -240,6 +253,8 @@ class Block:
             if not skip_blank:
                 raise _BlankLines from None  # nothing wrong but blank lines: skip them
             raise self._unparsable() from None
+        if self._wide():
+            self._diagnose([], decimal, thousands, nan_policy)  # raises at a row of wrong width
         if thousands is not None:
             self._check_thousands(indices)
         cols = {i: frame[i + offset].to_numpy() for i in indices}
@@ -298,14 +313,20 @@ class Block:
         One regular-expression pass over the block, which finds nothing in a sound file. A
         number that reads as 0 (1e-400) is an error at its line and column: the parser would
         silently write 0. A subnormal one (1e-320, precision lost) is returned as a warning.
+
+        The pass is linear in the block however many such numbers a line holds: each line's
+        field starts are found once, and line numbers are counted on from the previous match.
         """
         data = self.text.data
         number_bytes = _NUMBER_BYTES | {ord(decimal)}
         found = []
-        matches = (m for pattern, literal in zip(_TINY_EXPONENTS, (b"e-", b"E-"), strict=True)
-                   if data.find(literal, self.start, self.stop) >= 0
-                   for m in pattern.finditer(data, self.start, self.stop))
-        for m in matches:
+        count = 0
+        streams = [pattern.finditer(data, self.start, self.stop)
+                   for pattern, literal in zip(_TINY_EXPONENTS, (b"e-", b"E-"), strict=True)
+                   if data.find(literal, self.start, self.stop) >= 0]
+        line_end = -1
+        counted_to, line = 0, 1
+        for m in heapq.merge(*streams, key=lambda m: m.start()):
             first = m.start()
             while first > self.start and data[first - 1] in number_bytes:
                 first -= 1
@@ -316,35 +337,98 @@ class Block:
                 continue  # not a number (the parser judged the cell already)
             if x != 0.0 and abs(x) >= _SMALLEST_NORMAL:
                 continue
-            start = data.rfind(b"\n", 0, first) + 1
-            field = len(self._split(data[start:first].decode("utf-8", "replace") + "x")) - 1
+            if first >= line_end:  # a new line: where its fields start
+                line_start = data.rfind(b"\n", 0, first) + 1
+                line_end = data.find(b"\n", first, self.stop)
+                line_end = self.stop if line_end < 0 else line_end
+                field_starts = self._field_starts(data, line_start, line_end)
+            field = bisect.bisect_right(field_starts, first) - 1
             i = field - offset
             if i not in indices:
                 continue  # a column that is not read
-            line = self.text.line_number(first)
+            count += 1
+            if x != 0.0 and len(found) == 3:
+                continue  # counted; the message shows the first three
+            line += newlines(data, counted_to, first)
+            counted_to = first
             if x == 0.0:
                 raise self.text.error("number below the smallest double: it would read as 0",
                                       line=line, column=self.names[i], column_index=field + 1,
                                       found=token, expected="a number above 2.2e-308 in size")
             found.append(f"line {line}, column '{self.names[i]}': {token}")
-        if not found:
+        if not count:
             return ()
-        more = f" and {len(found) - 3} more" if len(found) > 3 else ""
-        return (f"{len(found)} number(s) below the smallest normal double (2.2e-308), which "
-                f"keep few significant digits: {'; '.join(found[:3])}{more}",)
+        more = f" and {count - 3} more" if count > 3 else ""
+        return (f"{count} number(s) below the smallest normal double (2.2e-308), which "
+                f"keep few significant digits: {'; '.join(found)}{more}",)
+
+    def _field_starts(self, data: bytes, start: int, stop: int) -> list[int]:
+        """Byte offsets where the fields of the line ``data[start:stop]`` start."""
+        if self.delimiter is None:
+            return [m.start() for m in _NON_BLANK.finditer(data, start, stop)] or [start]
+        sep = self.delimiter.encode()
+        starts = [start]
+        pos = data.find(sep, start, stop)
+        while pos >= 0:
+            starts.append(pos + len(sep))
+            pos = data.find(sep, pos + len(sep), stop)
+        return starts
 
     def read_labels(self, indices: list[int]) -> dict[int, list[str]]:
-        """Read text columns (sample names, positions) as stripped strings, one per data row."""
+        """Read text columns (sample names, positions) as stripped strings, one per data row.
+
+        A row with too many or too few fields is an error at its line, as in :meth:`read`.
+        """
         import pandas as pd
 
+        self._refuse_wide_first_row()
         offset = 1 if self.skip_first_field else 0
         usecols = sorted({i + offset for i in indices})
-        frame = pd.read_csv(
-            _ViewReader(self.text.data, self.start, self.stop), header=None, usecols=usecols,
-            dtype=str, keep_default_na=False, sep=self.delimiter or r"\s+", engine="c",
-            index_col=False, skip_blank_lines=True, encoding="utf-8",
-        )
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("error", pd.errors.ParserWarning)
+                frame = pd.read_csv(
+                    _ViewReader(self.text.data, self.start, self.stop), header=None,
+                    names=list(range(self.ncols)), usecols=usecols, dtype=str,
+                    keep_default_na=False, sep=self.delimiter or r"\s+", engine="c",
+                    index_col=False, skip_blank_lines=True, encoding="utf-8",
+                )
+        except (ValueError, pd.errors.ParserError, pd.errors.ParserWarning, IndexError):
+            frame = None
+        if frame is None or frame[usecols].isna().to_numpy().any():
+            # A short row leaves NaN in its missing fields: the walk names the line.
+            self._diagnose([], ".", None, "raise")
+            raise self._unparsable()
         return {i: [v.strip() for v in frame[i + offset]] for i in indices}
+
+    def _wide(self) -> bool:
+        """More columns than any export has (:data:`WIDE_TABLE`): read only the used ones.
+
+        pandas builds a Series for every named column, about 0.1 ms each, so a damaged header
+        of 80,000 names took 16 s for a 330 kB file. A wide block is parsed with ``usecols``,
+        and the width of each row, which pandas then no longer checks, is checked by the walk.
+        """
+        return self.ncols > WIDE_TABLE
+
+    def _refuse_wide_first_row(self) -> None:
+        """Raise at the first row when it has more fields than the header names.
+
+        pandas' C reader turns every field of a first row wider than ``names`` into a column
+        before it warns: 14 s for one line of 285,000 fields. Counting the fields of that one
+        line first costs a split of it.
+        """
+        if not self.names:
+            return
+        data, pos = self.text.data, self.start
+        while pos < self.stop:
+            end = data.find(b"\n", pos, self.stop)
+            end = self.stop if end < 0 else end
+            row = data[pos:end].decode("utf-8", "replace")
+            if row.strip():
+                if len(self._split(row.rstrip("\r"))) > self.ncols:
+                    self._diagnose([], ".", None, "raise")  # raises at this row
+                return
+            pos = end + 1
 
     def _line_numbers(self, n: int, n_lines: int | None = None) -> np.ndarray:
         """1-based file line of each of the ``n`` parsed rows (blank lines are skipped)."""
@@ -527,7 +611,10 @@ class ArrayBlock:
                               column=self.names[i], column_index=i + 1, found=v,
                               expected="a number")
         if isinstance(v, int | float):
-            x = float(v)
+            try:
+                x = float(v)
+            except OverflowError:  # an integer beyond the float range (JSON has no limit)
+                x = float("inf")
             if np.isinf(x):
                 raise self._error("infinite value", line=int(self.rows[k]), column=self.names[i],
                                   column_index=i + 1, found=v, expected="a finite number")
@@ -537,10 +624,13 @@ class ArrayBlock:
         s = "" if v is None else str(v).strip(_BLANKS)
         if s in _MISSING:
             return self._missing(i, k, s, nan_policy)
-        if _FLOAT_POINT.match(s):
-            return float(s)
-        if _COMMA_FLOAT.match(s):
-            return float(s.replace(",", "."))
+        if _FLOAT_POINT.match(s) or _COMMA_FLOAT.match(s):
+            x = float(s.replace(",", "."))
+            if np.isinf(x):  # a numeric text beyond the float range, such as '1e309'
+                raise self._error("number beyond the largest double", line=int(self.rows[k]),
+                                  column=self.names[i], column_index=i + 1, found=s,
+                                  expected="a finite number")
+            return x
         raise self._error("not a number", line=int(self.rows[k]), column=self.names[i],
                           column_index=i + 1, found=s, expected="a number")
 

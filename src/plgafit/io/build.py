@@ -217,8 +217,18 @@ def _dma_moduli(pf, c, parsed, lines):
         tan = c.si("tan_delta", parsed)
         check_nonnegative(pf, tan, lines, c.name("tan_delta"), c.index("tan_delta"))
     else:
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             tan = loss / storage
+        undefined = ~np.isfinite(tan)
+        if undefined.any():
+            # E' = 0 (or a ratio beyond the float range): no tan δ, said with its lines.
+            tan[undefined] = np.nan
+            bad = lines[undefined]
+            shown = ", ".join(str(int(ln)) for ln in bad[:5])
+            pf.warnings.append(
+                f"tan δ = {c.name('loss')}/{c.name('storage')} undefined (NaN) on "
+                f"{bad.size} row(s) where {c.name('storage')} is 0 or the ratio overflows: "
+                f"line {shown}{', ...' if bad.size > 5 else ''}")
     for q, arr in (("storage", storage), ("loss", loss)):
         check_plausible(pf, arr, lines, c.name(q), 1e-2, 1e12)
     return storage, loss, tan

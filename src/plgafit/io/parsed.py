@@ -25,8 +25,11 @@ FLOAT_MAX = float(np.finfo(np.float64).max)
 #: TRIOS writes this temperature when no temperature system is fitted (FORMATS.md §7.14).
 TEMPERATURE_SENTINEL = 32768.0
 
-_NOMINAL_T = re.compile(r"(-?\d+(?:[.,]\d+)?)\s*(?:°|º|˚|ø|›|\ufffd|deg)?\s*C\b")
-_NOMINAL_F = re.compile(r"(\d+(?:\.\d+)?)\s*Hz\b")
+# A number starts only where no digit or mark precedes it, and its quantifiers are possessive:
+# a search through a title of a million digits is one pass, not one pass per start.
+_NOMINAL_T = re.compile(
+    r"(?<![\d.,])(-?\d++(?:[.,]\d++)?+)\s*+(?:°|º|˚|ø|›|\ufffd|deg)?\s*+C\b")
+_NOMINAL_F = re.compile(r"(?<![\d.])(\d++(?:\.\d++)?+)\s*+Hz\b")
 
 
 def nominal_temperature_from_name(name: str) -> float | None:
@@ -51,6 +54,12 @@ class RawStep:
     units_line: int | None = None
     nominal_temperature: float | None = None
     nominal_frequency: float | None = None
+
+    def __post_init__(self) -> None:
+        # One unit per column name: a units line with fewer cells leaves the rest without a
+        # unit (an error when such a column is used), extra cells name no column.
+        n = len(self.block.names)
+        self.units = [*self.units[:n], *[""] * (n - len(self.units))]
 
 
 @dataclass

@@ -36,8 +36,7 @@ from plgafit.types import KINDS
 from plgafit.units import normalize
 
 NAMES = ("plgafit_tidy", "table")
-_UNIT_IN_NAME = re.compile(r"^(.*?)\s*[\[(]([^\[\]()]*)[\])]\s*$")
-_META = re.compile(r"^#\s*([A-Za-z][\w .]*?)\s*:\s*(.*)$")
+_META_KEY = re.compile(r"[A-Za-z][\w .]*")
 _UNITISH = re.compile(r"^[\s\[(]*[-%°µA-Za-z/².^0-9]*[\])\s]*$")
 
 
@@ -51,12 +50,17 @@ def split_name_unit(label: str) -> tuple[str, str]:
 
     A parenthesis that holds no unit, as in ``Theta(L)`` or ``tan(delta)``, stays in the name.
     """
-    m = _UNIT_IN_NAME.match(label.strip())
-    if m:
-        name, unit = m.group(1).strip(), m.group(2).strip()
-        if label.strip().endswith("]") or _looks_like_unit(unit):
-            return name, unit
-    return label.strip(), ""
+    s = label.strip()
+    # The unit is the last bracket group, at the very end, with no bracket inside. Found by
+    # searching back for the last opening bracket: linear in the label, however long.
+    i = max(s.rfind("[", 0, len(s) - 1), s.rfind("(", 0, len(s) - 1))
+    if s.endswith(("]", ")")) and i >= 0:
+        name, unit = s[:i].strip(), s[i + 1 : -1]
+        if "]" not in unit and ")" not in unit:
+            unit = unit.strip()
+            if s.endswith("]") or _looks_like_unit(unit):
+                return name, unit
+    return s, ""
 
 
 def _looks_like_unit(text: str) -> bool:
@@ -83,9 +87,10 @@ def read(text: TextFile) -> ParsedFile:
         if not line.strip():
             continue
         if line.lstrip().startswith("#"):
-            m = _META.match(line.strip())
-            if m:
-                meta[m.group(1).strip().lower()] = m.group(2).strip()
+            key, colon, value = line.strip()[1:].partition(":")
+            key = key.strip()
+            if colon and _META_KEY.fullmatch(key):
+                meta[key.lower()] = value.strip()
             continue
         header = (lineno, offset, line)
         break
@@ -166,8 +171,11 @@ def _check_duplicates(text: TextFile, names, units, lineno) -> None:
 
 
 def _is_unit_row(line: str, delim: str | None, n: int) -> bool:
+    """A row of bare units, one cell per name (a trailing empty cell allowed), none numeric."""
     cells = [c.strip() for c in (line.split(delim) if delim else line.split())]
-    if not cells or not any(cells):
+    if len(cells) == n + 1 and not cells[-1]:
+        cells.pop()
+    if len(cells) != n or not any(cells):
         return False
     numeric = 0
     for c in cells:
@@ -182,6 +190,9 @@ def _is_unit_row(line: str, delim: str | None, n: int) -> bool:
 def _split_steps(pf: ParsedFile, block: Block, col: int, units, units_line: int) -> None:
     """One RawStep per run of equal labels in the step column (rows stay in file order)."""
     labels = block.read_labels([col])[col]
+    if not labels:  # a header without rows: the step's read names the line
+        pf.steps.append(RawStep(name="", block=block, units=units, units_line=units_line))
+        return
     lines = block._line_numbers(len(labels))
     bounds = [0] + [k for k in range(1, len(labels)) if labels[k] != labels[k - 1]] + [len(labels)]
     seen: set[str] = set()
@@ -197,8 +208,6 @@ def _split_steps(pf: ParsedFile, block: Block, col: int, units, units_line: int)
         sub = Block(pf.text, start, stop, int(lines[a]), block.names, block.delimiter,
                     header_line=block.header_line)
         pf.steps.append(RawStep(name=name, block=sub, units=units, units_line=units_line))
-    if not labels:
-        pf.steps.append(RawStep(name="", block=block, units=units, units_line=units_line))
 
 
 def _offset_of_line(text: TextFile, start: int, line: int) -> int:

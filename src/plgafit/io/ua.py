@@ -23,7 +23,6 @@ from plgafit.units import parse_unit
 NAME = "ta_universal"
 _SIG = re.compile(r"^Sig(\d+)$")
 _SETPOINT = re.compile(r"(?:to|at)\s+(-?\d+(?:\.\d+)?)\s*\S?C\b")
-_NAME_UNIT = re.compile(r"^(.*?)\s*\(([^()]*(?:\([^()]*\))?[^()]*)\)\s*$")
 
 
 def sniff(text: TextFile) -> bool:
@@ -33,9 +32,26 @@ def sniff(text: TextFile) -> bool:
 
 
 def split_name_unit(label: str) -> tuple[str, str]:
-    """``'Temperature (°C)'`` → ``('Temperature', '°C')``; no parentheses → ``(label, '')``."""
-    m = _NAME_UNIT.match(label.strip())
-    return (m.group(1).strip(), m.group(2).strip()) if m else (label.strip(), "")
+    """``'Temperature (°C)'`` → ``('Temperature', '°C')``; no parentheses → ``(label, '')``.
+
+    The unit is the closing parenthesis group, which may hold one nested pair
+    (``Flow (mL/(min))``). The group is found by one backward scan, so a label of megabytes
+    costs a pass over it.
+    """
+    s = label.strip()
+    if not s.endswith(")"):
+        return s, ""
+    depth = 0
+    for i in range(len(s) - 1, -1, -1):
+        depth += {")": 1, "(": -1}.get(s[i], 0)
+        if depth == 0:
+            break
+        if depth > 2:
+            return s, ""
+    inner = s[i + 1 : -1]
+    if depth or inner.count("(") > 1:
+        return s, ""
+    return s[:i].strip(), inner.strip()
 
 
 def read(text: TextFile) -> ParsedFile:
