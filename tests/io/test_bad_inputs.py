@@ -961,3 +961,18 @@ def test_F14_a_header_of_megabytes_is_refused_in_linear_time(inputs):
     # ~0.3 s here for 4.2 MB; 5 s fails the quadratic behaviour (18 s) with room for CI
     assert time.perf_counter() - started < 5.0
     assert len(str(caught.value)) < 1000  # the name is shortened, not printed whole
+
+
+def test_F9_units_in_a_second_row_tell_t_from_T(inputs):
+    # the peer benchmark's finding: pyvisco's own layout (names, then a row of units) was
+    # refused as "duplicate column name 'T'": t and T were compared without case before the
+    # unit row was read. One-letter names keep their case (t time, T temperature)
+    path = inputs.write("two_rows.csv", "t,stress,strain,T\ns,MPa,%,C\n0.01,1.5,3,40\n"
+                        "0.02,1.4,3,40\n0.04,1.2,3,40\n")
+    m = inputs.load(path, kind="stress_relaxation")
+    step = m.steps[0]
+    assert step.time.tolist() == [0.01, 0.02, 0.04]
+    assert step.temperature[0] == pytest.approx(313.15, abs=1e-9)  # 40 °C by the unit row
+    assert step.stress[0] == pytest.approx(1.5e6, rel=1e-12)       # MPa by the unit row
+    dup = inputs.write("dup.csv", "Time,E,time\ns,MPa,s\n0.01,1.5,0.01\n")
+    inputs.error(dup, line=1, column="time")  # the same name and unit twice is still refused

@@ -154,12 +154,12 @@ def _generic(pf: ParsedFile, book, sheet: str) -> None:
     while labels and not labels[-1]:
         labels.pop()
     names, units = map(list, zip(*(split_name_unit(c) for c in labels), strict=True))
-    _check_duplicates(_Where(where), names, units, start + 1)
     data_from = start + 1
     if data_from < len(rows) and _is_unit_row("\t".join(str(v) for v in rows[data_from]), "\t",
                                               len(names)):
         units = [str(v).strip() or units[i] for i, v in enumerate(rows[data_from][: len(names)])]
         data_from += 1
+    _check_duplicates(_Where(where), names, units, start + 1)
     block = _column_block(where, names, rows[data_from:], data_from + 1, start + 1)
     kind = meta.get("kind")
     pf.kind_hint = kind if kind in KINDS else None

@@ -107,7 +107,6 @@ def read(text: TextFile) -> ParsedFile:
     pairs = [split_name_unit(c) for c in labels]
     names = [p[0] for p in pairs]
     units: list[str | None] = [p[1] for p in pairs]
-    _check_duplicates(text, names, units, lineno)
     start = text.data.find(b"\n", offset) + 1 or len(text.data)
     first = lineno + 1
     units_line = lineno
@@ -120,6 +119,8 @@ def read(text: TextFile) -> ParsedFile:
         units_line = nxt[0]
         start = text.data.find(b"\n", nxt[1]) + 1 or len(text.data)
         first = nxt[0] + 1
+    # after the unit row: two names are one column only if their units agree too
+    _check_duplicates(text, names, units, lineno)
     kind = meta.get("kind")
     if kind is not None and kind not in KINDS:
         raise text.error(f"unknown kind {kind!r} in the '# kind:' line",
@@ -158,9 +159,11 @@ def read(text: TextFile) -> ParsedFile:
 
 
 def _check_duplicates(text: TextFile, names, units, lineno) -> None:
+    """Refuse two columns of one name and unit; case is ignored, except in one-letter names
+    (t is time and T temperature, as the aliases read them)."""
     seen: dict[tuple[str, str], int] = {}
-    for i, key in enumerate(zip((n.lower() for n in names), (u or "" for u in units),
-                                strict=True)):
+    folded = (n if len(n) == 1 else n.lower() for n in names)
+    for i, key in enumerate(zip(folded, (u or "" for u in units), strict=True)):
         if key in seen:
             raise text.error(
                 f"duplicate column name '{names[i]}' (also column #{seen[key] + 1})",
