@@ -961,3 +961,322 @@ def test_F14_a_header_of_megabytes_is_refused_in_linear_time(inputs):
     # ~0.3 s here for 4.2 MB; 5 s fails the quadratic behaviour (18 s) with room for CI
     assert time.perf_counter() - started < 5.0
     assert len(str(caught.value)) < 1000  # the name is shortened, not printed whole
+
+
+# ================================================================================================
+# Found by the loader stress suite (tests/io/test_fuzz_loaders.py, issue 10 §1). Each test is the
+# smallest input of a failure family the campaign met; the time bounds stand for "never a hang".
+
+#: Wall-time bound of the megabyte inputs below: the fixed code reads each in well under 1 s
+#: here; the code before the fixes needed from 14 s to hours, so 5 s separates the two with room
+#: for a loaded CI machine.
+LINEAR_SECONDS = 5.0
+
+
+def _timed_load(inputs, path, **kwargs):
+    """``inputs.load`` (or the LoaderError it raises) and the wall time it took."""
+    import time
+
+    started = time.perf_counter()
+    try:
+        outcome = inputs.load(path, **kwargs)
+    except LoaderError as exc:
+        outcome = exc
+    return outcome, time.perf_counter() - started
+
+
+def test_F14_a_megabyte_of_tiny_numbers_in_an_unused_column_is_scanned_in_linear_time(inputs):
+    # The V2 scan re-split the whole line and recounted the lines from the start of the file
+    # for each of 170,000 exponents below -307: quadratic, minutes for one line.
+    note = "1e-999 " * 170_000  # one field: no comma in it
+    rows = [(*r, note if k == 1 else "x") for k, r in enumerate(replace_cell(SR_ROWS, 2, 1,
+                                                                              "1.5e-320"))]
+    path = inputs.write("tiny_note.csv", sr_text(rows, header=(*SR_HEADER, "note")))
+    with pytest.warns(LoaderWarning) as record:
+        m, seconds = _timed_load(inputs, path)
+    assert seconds < LINEAR_SECONDS, seconds
+    # The note column is not read; the one subnormal in a read column is still named, on the
+    # line after the long one (the line count goes on across it).
+    subnormal = [str(w.message) for w in record if "smallest normal" in str(w.message)]
+    assert len(subnormal) == 1 and "1 number(s)" in subnormal[0], subnormal
+    assert "line 6, column 'stress': 1.5e-320" in subnormal[0]
+    assert_si(m.steps[0].time, SR_TIME)
+
+
+@pytest.mark.parametrize(
+    "cell", ["7" * 1_000_000 + "x", "1" * 500_000 + "." + "2" * 500_000 + "e"],
+    ids=["digits-then-letter", "digits-point-digits-e"])
+def test_F14_a_cell_of_a_million_digits_is_named_in_linear_time(inputs, cell):
+    # "\d+\.?\d*" tried every split of the digits before failing: 17 s for 20,000 of them
+    path = inputs.write("digits.csv", sr_text(replace_cell(SR_ROWS, 1, 1, cell)))
+    exc, seconds = _timed_load(inputs, path)
+    assert seconds < LINEAR_SECONDS, seconds
+    assert isinstance(exc, LoaderError) and exc.line == 5 and exc.column == "stress", exc
+    assert "not a number" in str(exc) and path.name in str(exc)
+
+
+@pytest.mark.parametrize(
+    ("where", "text"),
+    [
+        # a step title that is one long number (the nominal-temperature search)
+        ("step title", SR_KIND + "step," + ",".join(SR_HEADER) + "\n" + "".join(
+            "Stress relaxation " + "7" * 1_000_000 + ")," + ",".join(r) + "\n" for r in SR_ROWS)),
+        # a column name of blanks before a bracket (the name/unit split)
+        ("column name", sr_text([(*r, "1") for r in SR_ROWS],
+                                header=(*SR_HEADER, "x" + " " * 1_000_000 + "y)"))),
+        # a comment whose key runs into blanks (the '# key: value' match)
+        ("comment", SR_KIND + "# a" + " " * 1_000_000 + "b\n" + sr_text()[len(SR_KIND):]),
+    ],
+    ids=["step-title", "column-name", "comment"],
+)
+def test_F14_titles_names_and_comments_of_megabytes_are_read_in_linear_time(inputs, where, text):
+    # each pattern backtracked over the run: O(n^2) in the length of the line
+    path = inputs.write("long_text.csv", text)
+    m, seconds = _timed_load(inputs, path)
+    assert seconds < LINEAR_SECONDS, (where, seconds)
+    assert_si(m.steps[0].stress, SR_STRESS)  # the rest of the file is read as usual
+
+
+def test_F14_a_ua_signal_name_of_megabytes_is_split_in_linear_time(inputs):
+    # the UA name (unit) split backtracked over blanks: O(n^2)
+    import tempfile
+    from pathlib import Path
+
+    from plgafit.synth import Protocol, generate, write
+
+    protocol = Protocol(tga_hold=900.0, tga_dt=30.0)
+    with tempfile.TemporaryDirectory() as seed_dir:  # not in the checked input folder
+        record = write(generate("tga_isothermal", protocol=protocol, seed=1),
+                       Path(seed_dir) / "ua.txt", "ta_universal", encoding="cp1252")
+        text = record.path.read_bytes().decode("cp1252")
+    # A fourth signal, unused, named by a megabyte of blanks with no '(' after them; every data
+    # row gets its field. The format is named: the header no longer fits the sniffer's 64 KiB.
+    head, data = text.split("StartOfData\r\n")
+    head = head.replace("Sig3\tWeight (mg)\r\n",
+                        "Sig3\tWeight (mg)\r\nSig4\tFlow" + " " * 1_000_000 + "x)\r\n")
+    data = "".join(row + "\t0\r\n" for row in data.split("\r\n") if row)
+    path = inputs.write("ua_long_name.txt", head + "StartOfData\r\n" + data, encoding="cp1252")
+    m, seconds = _timed_load(inputs, path, format="ta_universal")
+    assert seconds < LINEAR_SECONDS, seconds
+    assert m.kind == "tga_isothermal"
+    assert ("mass", "Weight", "mg") in {(c.quantity, c.name, c.unit) for c in m.meta.columns}
+
+
+def test_F7_a_first_row_of_a_million_fields_is_named_at_once(inputs):
+    # pandas made a column of every field of a first row wider than the names before it warned
+    path = inputs.write("wide_row.csv", sr_text(replace_cell(SR_ROWS, 0, 3, "40.0" + ",1" *
+                                                              1_000_000)))
+    exc, seconds = _timed_load(inputs, path)
+    assert seconds < LINEAR_SECONDS, seconds  # 29 s before, 0.1 s now
+    assert isinstance(exc, LoaderError) and exc.line == 4, exc
+    assert "wrong number of fields: 1000004, but 4 columns" in str(exc)
+
+
+def test_F7_a_header_of_150_000_names_is_read_column_selectively(inputs):
+    # pandas built a Series for each name, and the rows of 4 fields under them loaded without
+    # a word, since the missing fields were not used (12 s; 1.4 s now, most of it in the
+    # alias lookups of 150,000 names)
+    header = (*SR_HEADER, *(f"x{k}" for k in range(150_000)))
+    path = inputs.write("wide_header.csv", sr_text(header=header))
+    exc, seconds = _timed_load(inputs, path)
+    assert seconds < LINEAR_SECONDS, seconds
+    assert isinstance(exc, LoaderError) and exc.line == 4, exc
+    assert "wrong number of fields: 4, but 150004 columns" in str(exc)
+
+
+def test_F7_a_wide_header_with_rows_as_wide_loads(inputs):
+    # the column-selective parse reads the same values as the narrow one
+    header = (*SR_HEADER, *(f"x{k}" for k in range(300)))
+    rows = [(*r, *("0",) * 300) for r in SR_ROWS]
+    m = inputs.load(inputs.write("wide_ok.csv", sr_text(rows, header=header)))
+    assert_si(m.steps[0].stress, SR_STRESS)
+    assert list(m.steps[0].lines) == SR_LINES
+
+
+def test_F7_a_label_row_of_the_wrong_width_is_named(inputs):
+    # the step labels were read by pandas with the width of the first row: "Usecols do not
+    # match columns" (a ValueError) when that row was short
+    header = (*DMA_HEADER, "step")
+    rows = [(*r, "Frequency sweep (25.0 °C)") for r in DMA_ROWS]
+    rows[0] = rows[0][:-1]  # line 4 lacks its label
+    path = inputs.write("short_label_row.csv", table(DMA_KIND, header, rows))
+    exc = inputs.error(path, line=4)
+    assert "wrong number of fields: 4, but 5 columns" in str(exc)
+
+
+def test_F9_a_row_that_only_looks_like_units_but_is_too_short_is_data(inputs):
+    # "0.1.1200.100.25.0" matched the unit-row pattern; the units list then had one entry for
+    # four names and the next lookup raised IndexError
+    rows = ["0.1.1200.100.25.0", *(",".join(r) for r in DMA_ROWS[1:])]
+    path = inputs.write("short_unit_row.csv", DMA_KIND + ",".join(DMA_HEADER) + "\n" +
+                        "".join(r + "\n" for r in rows))
+    exc = inputs.error(path, line=4)
+    assert "wrong number of fields: 1, but 4 columns" in str(exc)
+
+
+def test_F1_a_stepped_table_with_a_header_only(inputs):
+    # the step split indexed the first label of an empty list
+    path = inputs.write("stepped_header_only.csv", DMA_KIND + "step," + ",".join(DMA_HEADER)
+                        + "\n")
+    exc = inputs.error(path, line=4)  # where the first row belongs
+    assert "no data rows" in str(exc)
+
+
+def test_V8_tan_delta_where_the_storage_modulus_is_0_is_nan_and_said(inputs):
+    # tan δ = E''/E' was inf where E' = 0, and nothing said so
+    path = inputs.write("zero_storage.csv", table(DMA_KIND, DMA_HEADER,
+                                                  replace_cell(DMA_ROWS, 1, 1, "0")))
+    m = inputs.load(path)
+    sweep = m.steps[0]
+    # E''/E' by hand: 100/1200 and 150/1800 (both in MPa); none at line 5
+    np.testing.assert_allclose(sweep.tan_delta[[0, 2]], [100 / 1200, 150 / 1800], rtol=EXACT)
+    assert np.isnan(sweep.tan_delta[1]) and int(sweep.lines[1]) == 5
+    assert any("undefined (NaN) on 1 row(s)" in w and "line 5" in w for w in m.meta.warnings)
+
+
+# TRIOS JSON (FORMATS.md §1.4): the real export edited into a two-row frequency sweep, as in
+# test_realdata; rows 0 and 1 of Results/Processed/Rows.
+
+
+def _json_sweep() -> dict:
+    import json
+
+    from tests.conftest import OTHER
+
+    doc = json.loads((OTHER / "dataset.json").read_text(encoding="utf-8"))
+    ds = doc["Results"]["Processed"]
+    ds["ResultsSteps"][0]["Name"] = "Frequency sweep (25.0 °C)"
+    for k, row in enumerate(ds["Rows"]):
+        row["Frequency_Hz"] = [1.0, 10.0][k]
+    return doc
+
+
+def _write_json(inputs, name: str, doc) -> object:
+    import json
+
+    return inputs.write(name, json.dumps(doc))
+
+
+@pytest.mark.parametrize(
+    ("edit", "pointer", "found"),
+    [
+        (lambda ds: ds["ColumnHeaders"].__setitem__("Storage modulus_MPa", 3),
+         "/Results/Processed/ColumnHeaders/Storage modulus_MPa", "a number"),
+        (lambda ds: ds["ColumnHeaders"]["Loss modulus_MPa"].__setitem__("Unit", ["MPa"]),
+         "/Results/Processed/ColumnHeaders/Loss modulus_MPa/Unit", "an array"),
+        (lambda ds: ds.__setitem__("Rows", {"0": ds["Rows"][0]}), "/Results/Processed/Rows",
+         "an object"),
+        (lambda ds: ds["Rows"].__setitem__(1, [1.0, 2.0]), "/Results/Processed/Rows/1",
+         "an array"),
+        (lambda ds: ds["ResultsSteps"].__setitem__(0, "Frequency sweep"),
+         "/Results/Processed/ResultsSteps/0", "a string"),
+        (lambda ds: ds["Rows"][0].__setitem__("Results Step Id", ["a", "b"]),
+         "/Results/Processed/Rows/0/Results Step Id", "array"),
+    ],
+    ids=["header-a-number", "unit-an-array", "rows-an-object", "row-an-array",
+         "step-a-string", "step-id-an-array"],
+)
+def test_F3_a_trios_json_node_of_the_wrong_type_is_named_by_its_pointer(inputs, edit, pointer,
+                                                                        found):
+    # .get on a number, a list or a string raised AttributeError, a list as a step id TypeError
+    doc = _json_sweep()
+    edit(doc["Results"]["Processed"])
+    path = _write_json(inputs, "wrong_type.json", doc)
+    with pytest.raises(LoaderError) as info:
+        inputs.load(path)
+    assert info.value.path == f"{path}#{pointer}", str(info.value)
+    assert found in str(info.value)
+
+
+@pytest.mark.parametrize(
+    ("value", "literal", "message"),
+    [
+        ("1e309", None, "number beyond the largest double"),
+        (None, "1" + "0" * 400, "infinite value"),
+        (None, "9" * 70_000, "infinite value"),
+    ],
+    ids=["numeric-text-1e309", "integer-1e400", "integer-of-70000-digits"],
+)
+def test_V2_a_trios_json_number_beyond_the_float_range_is_an_error_at_its_row(inputs, value,
+                                                                             literal, message):
+    # a numeric text read as inf reached the measurement; an integer of 400 digits raised
+    # OverflowError, one of 70,000 digits Python's ValueError (int_max_str_digits)
+    import json
+
+    doc = _json_sweep()
+    doc["Results"]["Processed"]["Rows"][1]["Storage modulus_MPa"] = value or "LITERAL"
+    text = json.dumps(doc).replace('"LITERAL"', literal or "")
+    path = inputs.write("huge.json", text)
+    with pytest.raises(LoaderError) as info:
+        inputs.load(path)
+    exc = info.value
+    assert exc.path == f"{path}#/Results/Processed/Rows" and exc.line == 1, str(exc)
+    assert exc.column == "Storage modulus" and message in str(exc)
+
+
+def _ua_text() -> str:
+    """A small UA export (cp1252, CRLF) of a 15 min TGA hold, from the generator."""
+    import tempfile
+    from pathlib import Path
+
+    from plgafit.synth import Protocol, generate, write
+
+    with tempfile.TemporaryDirectory() as seed_dir:  # not in the checked input folder
+        record = write(generate("tga_isothermal", protocol=Protocol(tga_hold=900.0, tga_dt=30.0),
+                                seed=1), Path(seed_dir) / "ua.txt", "ta_universal",
+                       encoding="cp1252")
+        return record.path.read_bytes().decode("cp1252")
+
+
+def test_V7_a_ua_file_of_marker_rows_only_has_no_data_rows(inputs):
+    # every row dropped as a marker left empty arrays, and m[0] raised IndexError
+    head, data = _ua_text().split("StartOfData\r\n")
+    rows = ["-1" + row[row.index("\t"):] for row in data.split("\r\n") if row]
+    path = inputs.write("ua_markers.txt", head + "StartOfData\r\n" + "\r\n".join(rows) + "\r\n",
+                        encoding="cp1252")
+    exc = inputs.error(path, line=head.count("\r\n") + 2)  # the line after StartOfData
+    assert "no data rows: every row is dropped (UA marker row (negative time))" in str(exc)
+
+
+def test_V7_a_first_mass_reading_of_0_is_an_error_at_it(inputs):
+    # m / m[0] divided by zero: inf fractions and a RuntimeWarning
+    path = inputs.write("zero_mass.csv", tga_text(mass=lambda i, t: 0.0 if i == 0 else 10.0))
+    exc = inputs.error(path, line=4, column="mass")
+    assert "first mass reading is not positive" in str(exc)
+
+
+def test_V7_a_mass_over_a_tiny_first_reading_overflows_at_its_row(inputs):
+    # 1e303 mg / 1e-6 mg = 1e309: inf and a RuntimeWarning (tga_text prints 6 decimals)
+    path = inputs.write("tiny_first_mass.csv",
+                        tga_text(mass=lambda i, t: 1e-6 if i == 0 else 1e303))
+    exc = inputs.error(path, line=5, column="mass")
+    assert "mass / initial mass overflows" in str(exc)
+
+
+def test_V7_a_mass_fraction_times_a_huge_initial_mass_overflows_at_its_row(inputs):
+    # w * m0 with m0 = 1.7e308 kg: inf masses and a RuntimeWarning
+    text = tga_text(mass_unit=" [1]", mass=lambda i, t: 1.2 if i == 2 else 1.0)
+    text = text.replace(TGA_KIND, TGA_KIND + "# initial mass: 1.7e308 kg\n")
+    path = inputs.write("huge_initial_mass.csv", text)
+    exc = inputs.error(path, line=7, column="mass")  # row 2, after three comment lines
+    assert "mass fraction x initial mass overflows" in str(exc)
+
+
+@pytest.mark.parametrize("mass", ["0 mg", "-5 mg"])
+def test_V7_an_initial_mass_that_is_not_positive_is_an_error(inputs, mass):
+    # "# initial mass: 0 mg" divided every mass fraction by zero
+    text = tga_text().replace(TGA_KIND, TGA_KIND + f"# initial mass: {mass}\n")
+    path = inputs.write("zero_initial_mass.csv", text)
+    exc = inputs.error(path, line=None)  # a header value: not on a data line
+    assert "initial mass stated in the header" in str(exc) and "not positive" in str(exc)
+
+
+def test_V5_a_step_title_temperature_beyond_the_float_range_is_no_nominal_temperature(inputs):
+    # "(999...9 °C)" with 400 digits gave a nominal temperature of inf K, and nothing said so
+    title = "Frequency sweep (" + "9" * 400 + " °C)"
+    header = ("step", *DMA_HEADER)
+    path = inputs.write("inf_title.csv", table(DMA_KIND, header, [(title, *r) for r in DMA_ROWS]))
+    m = inputs.load(path)
+    # the median of the temperature column instead (25.0 °C in every row), with a note
+    assert m.steps[0].nominal_temperature == pytest.approx(298.15, abs=1e-9)
+    assert any("no nominal temperature in the file" in w for w in m.meta.warnings)

@@ -666,6 +666,8 @@ def _measurement_problems(m) -> list[str]:
     out = []
     if m.n_points < 1:
         out.append("a measurement without rows")
+    if np.isinf(np.asarray(m.temperatures, dtype=float)).any():
+        out.append(f"an infinite nominal temperature: {m.temperatures}")
     for step in m.steps:
         for name in step._arrays:
             values = np.asarray(getattr(step, name), dtype=float)

@@ -253,7 +253,7 @@ class Block:
             if not skip_blank:
                 raise _BlankLines from None  # nothing wrong but blank lines: skip them
             raise self._unparsable() from None
-        if self._wide():
+        if self._wide() or self._short_rows(frame, usecols):
             self._diagnose([], decimal, thousands, nan_policy)  # raises at a row of wrong width
         if thousands is not None:
             self._check_thousands(indices)
@@ -271,6 +271,10 @@ class Block:
             dropped += [(int(ln), self.drop_lines[int(ln)]) for ln in lines[marked]]
             cols = {i: c[~marked] for i, c in cols.items()}
             lines = lines[~marked]
+            if not len(lines):
+                raise self.text.error(
+                    f"no data rows: every row is dropped ({dropped[0][1]})",
+                    line=self.first_line, expected="at least one data row")
         keep = None
         for i in indices:
             col = cols[i]
@@ -383,7 +387,7 @@ class Block:
 
         self._refuse_wide_first_row()
         offset = 1 if self.skip_first_field else 0
-        usecols = sorted({i + offset for i in indices})
+        usecols = sorted({i + offset for i in indices} | {self._last_field()})
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("error", pd.errors.ParserWarning)
@@ -395,11 +399,28 @@ class Block:
                 )
         except (ValueError, pd.errors.ParserError, pd.errors.ParserWarning, IndexError):
             frame = None
-        if frame is None or frame[usecols].isna().to_numpy().any():
-            # A short row leaves NaN in its missing fields: the walk names the line.
-            self._diagnose([], ".", None, "raise")
-            raise self._unparsable()
+        if frame is None or self._short_rows(frame, []):
+            self._diagnose([], ".", None, "raise")  # raises at a row of wrong width
+            if frame is None:
+                raise self._unparsable()
         return {i: [v.strip() for v in frame[i + offset]] for i in indices}
+
+    def _last_field(self) -> int:
+        """Index of the last field a row holds (before a trailing empty one)."""
+        return self.ncols - 1 - int(self.trailing_field)
+
+    def _short_rows(self, frame, numeric: list[int]) -> bool:
+        """Whether a row may have fewer fields than the names.
+
+        pandas pads a short row with empty fields, which look like empty cells. A numeric
+        column read as float64 shows them as NaN (diagnosed as missing values); otherwise an
+        empty last field marks the rows a walk must count, and a sound file has none.
+        """
+        last = self._last_field()
+        if last in numeric or last not in frame:
+            return False
+        column = frame[last]
+        return column.dtype.kind not in "biuf" and bool((column == "").any())
 
     def _wide(self) -> bool:
         """More columns than any export has (:data:`WIDE_TABLE`): read only the used ones.

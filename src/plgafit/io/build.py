@@ -439,11 +439,23 @@ def _build_tga(pf, nan_policy, column_map):
     check_monotonic(pf, t, lines, time_col[0], column_index=time_col[1])
     check_temperature(pf, T, lines, temp_col[0], temp_col[1])
     m0 = pf.initial_mass
+    if m0 is not None and not (np.isfinite(m0) and m0 > 0):
+        raise error(pf, f"the initial mass stated in the header, {m0:g} kg, is not positive",
+                    found=m0, expected="a sample mass > 0")
     if np.isnan(w).all():
-        m0 = m0 if m0 is not None else float(m[0])
-        w = m / m0
+        if m0 is None:
+            m0 = float(m[0])
+            if not m0 > 0:
+                raise error(pf, "the first mass reading is not positive, so the mass fraction "
+                            "m/m0 is undefined", line=int(lines[0]), column=mass_col[0],
+                            column_index=mass_col[1], found=m0, expected="a mass > 0")
+        with np.errstate(over="ignore"):
+            w = m / m0
+        _check_finite(pf, w, lines, "mass / initial mass", *mass_col)
     elif np.isnan(m).all() and m0 is not None:
-        m = w * m0
+        with np.errstate(over="ignore"):
+            m = w * m0
+        _check_finite(pf, m, lines, "mass fraction x initial mass", *mass_col)
     if m0 is None:
         m0 = float(m[0]) if np.isfinite(m[0]) else float("nan")
     check_mass_fraction(pf, w, lines, *mass_col)
@@ -465,6 +477,15 @@ def _build_tga(pf, nan_policy, column_map):
                    mass=m, mass_fraction=w)
     return (lambda meta: TGAIsothermal(meta=meta, run=run, segments=tuple(segments),
                                        isothermal=chosen, initial_mass=m0)), columns, dropped
+
+
+def _check_finite(pf, values, lines, what: str, column: str, column_index: int) -> None:
+    """Raise at the first row where a derived value left the float range."""
+    bad = ~np.isfinite(values)
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise error(pf, f"{what} overflows", line=int(lines[k]), column=column,
+                    column_index=column_index, expected="a finite value")
 
 
 _BUILDERS = {

@@ -33,15 +33,27 @@ _NOMINAL_F = re.compile(r"(?<![\d.])(\d++(?:\.\d++)?+)\s*+Hz\b")
 
 
 def nominal_temperature_from_name(name: str) -> float | None:
-    """A nominal temperature in K from a step title such as ``Frequency sweep (150.0 °C)``."""
+    """A nominal temperature in K from a step title such as ``Frequency sweep (150.0 °C)``.
+
+    A number beyond the float range (400 digits) or at or below 0 K is no temperature: None.
+    """
     m = _NOMINAL_T.search(name)
-    return float(m.group(1).replace(",", ".")) + ZERO_CELSIUS if m else None
+    if m is None:
+        return None
+    T = float(m.group(1).replace(",", ".")) + ZERO_CELSIUS
+    return T if 0.0 < T < FLOAT_MAX else None
 
 
 def nominal_frequency_from_name(name: str) -> float | None:
-    """A nominal frequency in Hz from a step title such as ``Temperature ramp (1.0 Hz)``."""
+    """A nominal frequency in Hz from a step title such as ``Temperature ramp (1.0 Hz)``.
+
+    A number beyond the float range or 0 is no frequency: None.
+    """
     m = _NOMINAL_F.search(name)
-    return float(m.group(1)) if m else None
+    if m is None:
+        return None
+    f = float(m.group(1))
+    return f if 0.0 < f < FLOAT_MAX else None
 
 
 @dataclass
