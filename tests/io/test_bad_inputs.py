@@ -1176,9 +1176,10 @@ def _write_json(inputs, name: str, doc) -> object:
     ids=["header-a-number", "unit-an-array", "rows-an-object", "row-an-array",
          "step-a-string", "step-id-an-array"],
 )
-def test_F3_a_trios_json_node_of_the_wrong_type_is_named_by_its_pointer(inputs, edit, pointer,
-                                                                        found):
-    # .get on a number, a list or a string raised AttributeError, a list as a step id TypeError
+def test_trios_json_a_node_of_the_wrong_type_is_named_by_its_pointer(inputs, edit, pointer,
+                                                                      found):
+    # FORMATS.md §1.4. .get on a number, a list or a string raised AttributeError, a list as a
+    # step id TypeError
     doc = _json_sweep()
     edit(doc["Results"]["Processed"])
     path = _write_json(inputs, "wrong_type.json", doc)

@@ -60,8 +60,9 @@ OTHER = ROOT / "tests" / "data" / "realdata-other"
 #: that: room for a loaded 2-core CI machine, while anything quadratic in a MB line (1e12 steps)
 #: or a loop that never ends overruns it by far.
 LOAD_SECONDS = 10.0
-#: Inputs per family in the slow campaign: thousands, each family under two minutes here.
-CAMPAIGN_SIZE = 2500
+#: Inputs per family in the slow campaign: thousands, each family well under two minutes here
+#: (the slowest family, the generic table, takes about 35 s).
+CAMPAIGN_SIZE = 4000
 
 # A short protocol keeps every generated file to a few kB (loads of a few ms), and it still has
 # every layout feature: several steps, a thinned relaxation tail, a TGA hold of 15 min (the
@@ -782,8 +783,8 @@ def _mutants(draw, family: str):
 
 @pytest.mark.parametrize("family", FAMILIES)
 def test_mutants_load_or_are_refused_cleanly(tmp_path, family):
-    # 40 inputs per family, 280 in all: the default tier's share, a few seconds on 2 cores.
-    @settings(max_examples=40, deadline=None, database=None, suppress_health_check=[_FIXTURE])
+    # 60 inputs per family, 420 in all: the default tier's share, a few seconds on 2 cores.
+    @settings(max_examples=60, deadline=None, database=None, suppress_health_check=[_FIXTURE])
     @given(mutant=_mutants(family))
     def check(mutant):
         name, chain, data, suffix = mutant
@@ -791,6 +792,97 @@ def test_mutants_load_or_are_refused_cleanly(tmp_path, family):
         assert outcome.status != "failure", f"{name} <- {' + '.join(chain)}: {outcome.detail}"
 
     check()
+
+
+def _fake_loads(seed_measurement):
+    """Stand-ins for :func:`plgafit.io.load`, one per outcome the property must tell apart."""
+    from dataclasses import replace
+
+    from plgafit.errors import LoaderError, LoaderWarning
+
+    def infinite():
+        step = seed_measurement.relaxations[0]
+        time_ = np.array(step.time)
+        time_[-1] = np.inf
+        return replace(seed_measurement, relaxations=(replace(step, time=time_),))
+
+    def sleep(path):
+        time.sleep(30)  # far past the bound the test sets
+
+    def warn_and(category, result):
+        def fake(path):
+            warnings.warn("a warning", category, stacklevel=1)
+            return result(path)
+        return fake
+
+    def refuse(path):
+        raise LoaderError(path, "refused")
+
+    return {
+        "loaded": ("loaded", lambda path: seed_measurement),
+        "refused": ("refused", refuse),
+        "plgafit warning": ("loaded", warn_and(LoaderWarning, lambda path: seed_measurement)),
+        "traceback": ("KeyError: 'x'", lambda path: {}["x"]),
+        "numpy warning": ("RuntimeWarning", warn_and(RuntimeWarning, refuse)),
+        "modified input": ("modified", lambda path: path.write_bytes(b"x") and refuse(path)),
+        "file left behind": ("added or removed", lambda path: (
+            path.with_suffix(".cache").write_bytes(b"") or refuse(path))),
+        "nameless message": ("does not name the file", lambda path: refuse(None)),
+        "hang": ("still running", sleep),
+        "not a measurement": ("not a Measurement", lambda path: None),
+        "infinite value": ("infinite value", lambda path: infinite()),
+    }
+
+
+@pytest.mark.parametrize("fault", list(_fake_loads(None)))
+def test_the_property_tells_every_outcome_apart(tmp_path, monkeypatch, fault):
+    # The oracle itself: each stand-in load breaks the property in one way (or keeps it).
+    seed = family_seeds()["plgafit_tidy"][0]
+    assert seed.name == "synth stress_relaxation"
+    measurement = plgafit.io.load(_write(tmp_path / "seed" / "seed.csv", seed.data))
+    expected, fake = _fake_loads(measurement)[fault]
+    monkeypatch.setattr(plgafit.io, "load", fake)
+    monkeypatch.setattr(sys.modules[__name__], "LOAD_SECONDS", 0.2)  # the hang's bound
+    started = time.perf_counter()
+    outcome = run_one(tmp_path / "input.csv", b"1,2\n")
+    # the alarm stops the 30 s sleep at 0.2 s; 5 s allows for a slow machine
+    assert time.perf_counter() - started < 5.0
+    if expected in ("loaded", "refused"):
+        assert (outcome.status, outcome.detail) == (expected, "")
+    else:
+        assert outcome.status == "failure" and expected in outcome.detail, outcome
+
+
+def _write(path: Path, data: bytes) -> Path:
+    path.parent.mkdir()
+    path.write_bytes(data)
+    return path
+
+
+@pytest.mark.parametrize("name", OPERATORS)
+def test_every_operator_changes_what_it_is_given(name):
+    # An operator that returns its input unchanged tests nothing. A few draws are no-ops by
+    # design (a re-encoding into the seed's own encoding, 1 in 7; a unit replaced by itself,
+    # 1 in 19; two equal cells swapped): 15 of 20 draws must change the bytes.
+    family = "trios_json" if name == "json_node" else "trios_text"
+    seed = next(s for s in family_seeds()[family] if s.name.startswith("synth"))
+    changed = sum(OPERATORS[name](seed.data, seed.encoding, random.Random(k))[0] != seed.data
+                  for k in range(20))
+    assert changed >= 15, (name, changed)
+
+
+def test_the_campaign_is_the_same_on_every_run():
+    first = [(str(c), c.data()) for c in campaign("table", 40)]
+    assert first == [(str(c), c.data()) for c in campaign("table", 40)]
+    assert len({data for _, data in first}) > 30  # and its inputs differ from each other
+
+
+def test_the_report_counts_every_input(capsys):
+    assert main(["--report", "--size", "12", "--family", "table"]) == 0
+    out = capsys.readouterr().out
+    row = next(line for line in out.splitlines() if line.startswith("| table |"))
+    seeds, inputs, loaded, refused, failures = (int(x) for x in row.split("|")[2:7])
+    assert (seeds, inputs, failures) == (3, 12, 0) and loaded + refused == inputs
 
 
 @pytest.mark.slow
