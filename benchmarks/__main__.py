@@ -3,7 +3,7 @@
     python -m benchmarks [--quick] [--only NAME ...] [--check]
 
 Each benchmark runs as its own process, one after the other (never two at once, so each has the
-machine to itself), and its Markdown table goes into RESULTS.md under the exact command that
+machine to itself), and its Markdown table goes into benchmarks/RESULTS.md under the exact command that
 made it, with the machine, the library versions, the commit and the date at the top. The ratios
 inside a table are measured side by side in one run; comparing numbers across tables or runs
 is not.
@@ -83,7 +83,7 @@ def _header(command: str) -> list[str]:
 
 
 def run(names: list[str], quick: bool) -> tuple[str, dict[str, float]]:
-    """The RESULTS.md text of these benchmarks, and the watched quantities."""
+    """The text of benchmarks/RESULTS.md for these benchmarks, and the watched quantities."""
     command = "python -m benchmarks" + (" --quick" if quick else "")
     out = _header(command)
     watched: dict[str, float] = {}

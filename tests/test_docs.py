@@ -17,7 +17,7 @@ DOCS = ROOT / "docs"
 CITING = sorted([*(ROOT / "src").rglob("*.py"), *(ROOT / "tests").rglob("*.py"),
                  *(ROOT / "notebooks").glob("*.ipynb"), *(ROOT / "benchmarks").rglob("*.py"),
                  *DOCS.glob("*.md"), ROOT / "README.md"])
-CITED = re.compile(r"\b([A-Z][A-Z_]+)\.md\b")
+CITED = re.compile(r"((?:[\w.-]+/)*)\b([A-Z][A-Z_]+)\.md\b")
 SECTION = re.compile(r"\b(PHYSICS|FORMATS)\.md,? §§?(\d+(?:\.\d+)?)")
 ROW = re.compile(r"\bBAD_INPUTS(?:\.md)?,? ([A-Z]\d+)(?:\s*[-–]\s*[A-Z]?(\d+))?")
 
@@ -36,9 +36,12 @@ def _sections(name: str) -> set[str]:
 
 
 def test_every_cited_document_is_in_docs():
-    missing = {(p.relative_to(ROOT).as_posix(), name) for p, text in _texts()
-               for name in CITED.findall(text)
-               if name not in {"README"} and not (DOCS / f"{name}.md").exists()}
+    # a bare name is a document of docs/; a name with a folder is that file of the repository
+    missing = {(p.relative_to(ROOT).as_posix(), f"{folder}{name}") for p, text in _texts()
+               for folder, name in CITED.findall(text)
+               if name != "README" and not (
+                   (ROOT / folder / f"{name}.md").exists() if folder and folder != "docs/"
+                   else (DOCS / f"{name}.md").exists())}
     assert not missing, sorted(missing)
 
 
