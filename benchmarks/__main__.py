@@ -2,9 +2,10 @@
 
     python -m benchmarks [--quick] [--only NAME ...] [--check]
 
-Each benchmark runs as its own process, one after the other (never two at once, so each has the
-machine to itself), and its Markdown table goes into benchmarks/RESULTS.md under the exact command that
-made it, with the machine, the library versions, the commit and the date at the top. The ratios
+Each benchmark runs as its own process, one after the other (never two at once, so each has
+the machine to itself), and its Markdown table goes into benchmarks/RESULTS.md under the exact
+command that made it, with the machine, the library versions, the commit and the date at the
+top. The ratios
 inside a table are measured side by side in one run; comparing numbers across tables or runs
 is not.
 

@@ -257,7 +257,8 @@ def main() -> None:
     ap.add_argument("--retable", action="store_true")
     ap.add_argument("--quick", action="store_true",
                     help="the Fig. 5a pore only, two rungs; writes no results file")
-    ap.add_argument("--markdown", action="store_true", help="print the report for benchmarks/RESULTS.md")
+    ap.add_argument("--markdown", action="store_true",
+                    help="print the report for benchmarks/RESULTS.md")
     args = ap.parse_args()
     path = OUT.with_suffix(".json")
     if args.quick:
