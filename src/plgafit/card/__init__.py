@@ -165,10 +165,12 @@ def _pointer(path) -> str:
     return "/" + "/".join(str(p).replace("~", "~0").replace("/", "~1") for p in path)
 
 
-def _non_finite(node, path=()) -> tuple[tuple, float] | None:
-    """The path and value of the first NaN or infinity in a JSON-like tree, or None."""
-    if isinstance(node, float) and not math.isfinite(node):
-        return path, node
+def _first(node, found, path=()) -> tuple[tuple, Any] | None:
+    """The path of the first node of a JSON-like tree for which ``found(node)`` is not None,
+    and that value; depth first, in document order."""
+    hit = found(node)
+    if hit is not None:
+        return path, hit
     if isinstance(node, dict):
         items = node.items()
     elif isinstance(node, list | tuple):
@@ -176,10 +178,14 @@ def _non_finite(node, path=()) -> tuple[tuple, float] | None:
     else:
         return None
     for key, value in items:
-        found = _non_finite(value, (*path, key))
-        if found is not None:
-            return found
+        deeper = _first(value, found, (*path, key))
+        if deeper is not None:
+            return deeper
     return None
+
+
+def _non_finite_value(node) -> float | None:
+    return node if isinstance(node, float) and not math.isfinite(node) else None
 
 
 def validate_card(doc: Any, where: str | os.PathLike = "<card>") -> None:
@@ -196,7 +202,7 @@ def validate_card(doc: Any, where: str | os.PathLike = "<card>") -> None:
     if type(doc.get("schema_version")) is not int or doc["schema_version"] != SCHEMA_VERSION:
         raise CardError(f"{where}: /schema_version: found {doc.get('schema_version')!r}; this "
                         f"plgafit reads version {SCHEMA_VERSION}")
-    bad = _non_finite(doc)
+    bad = _first(doc, _non_finite_value)
     if bad is not None:
         path, value = bad
         raise CardError(f"{where}: {_pointer(path)}: {value!r} is not a finite number "
@@ -245,17 +251,8 @@ def _too_deep(text: str) -> tuple[int, int] | None:
     return None
 
 
-def _duplicate(node, path=()) -> tuple[tuple, str] | None:
-    """The path of the first object with a repeated key, and the key, or None."""
-    if isinstance(node, _Object) and node.duplicates:
-        return path, node.duplicates[0]
-    items = node.items() if isinstance(node, dict) else enumerate(node) \
-        if isinstance(node, list) else ()
-    for key, value in items:
-        found = _duplicate(value, (*path, key))
-        if found is not None:
-            return found
-    return None
+def _repeated_key(node) -> str | None:
+    return node.duplicates[0] if isinstance(node, _Object) and node.duplicates else None
 
 
 def parse_card(text: str, where: str | os.PathLike = "<card>") -> dict:
@@ -282,7 +279,7 @@ def parse_card(text: str, where: str | os.PathLike = "<card>") -> dict:
     except json.JSONDecodeError as exc:
         raise CardError(f"{where}:{exc.lineno}: column {exc.colno}: invalid JSON: {exc.msg}") \
             from None
-    dup = _duplicate(doc)
+    dup = _first(doc, _repeated_key)
     if dup is not None:
         path, key = dup
         raise CardError(f"{where}: {_pointer((*path, key))}: the key {key!r} appears more than "
