@@ -97,11 +97,15 @@ def run(names: list[str], quick: bool) -> tuple[str, dict[str, float]]:
         proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, check=False)
         wall = time.perf_counter() - t0
         out += [f"## {name}: {what}", "", f"`{shown}` ({wall:.0f} s)", ""]
+        text = proc.stdout.strip()
+        if text and "|---" not in text and not text.startswith(("```", "#")):
+            text = f"```text\n{text}\n```"  # a plain-text table, kept as printed
+        if text:
+            out += [text, ""]
         if proc.returncode != 0:
             tail = (proc.stderr.strip().splitlines() or ["no message"])[-1]
-            out += [f"**failed** (exit {proc.returncode}): {tail}", ""]
+            out += [f"**exit {proc.returncode}**: {tail}", ""]
             continue
-        out += [proc.stdout.strip(), ""]
         if name in _WATCHED:
             m = re.search(_WATCHED[name], proc.stdout)
             if m:
