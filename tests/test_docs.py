@@ -36,12 +36,16 @@ def _sections(name: str) -> set[str]:
 
 
 def test_every_cited_document_is_in_docs():
-    # a bare name is a document of docs/; a name with a folder is that file of the repository
+    # a bare name is a document of docs/ or one beside the file citing it; a name with a
+    # folder is that file of the repository
+    def found(p: Path, folder: str, name: str) -> bool:
+        if folder and folder != "docs/":
+            return (ROOT / folder / f"{name}.md").exists()
+        return (DOCS / f"{name}.md").exists() or (p.parent / f"{name}.md").exists()
+
     missing = {(p.relative_to(ROOT).as_posix(), f"{folder}{name}") for p, text in _texts()
                for folder, name in CITED.findall(text)
-               if name != "README" and not (
-                   (ROOT / folder / f"{name}.md").exists() if folder and folder != "docs/"
-                   else (DOCS / f"{name}.md").exists())}
+               if name != "README" and not found(p, folder, name)}
     assert not missing, sorted(missing)
 
 
