@@ -48,11 +48,8 @@ def write_file(path: Path, rows: int) -> None:
         np.savetxt(fh, block, fmt="%.10g", delimiter=",")
 
 
-CHILD = r"""
-import json, resource, sys, time
-which, path = sys.argv[1], sys.argv[2]
-import numpy, pandas
-import plgafit.io
+#: Peak resident memory of a child process: VmHWM (KiB), and its reset (clear_refs 5).
+PEAK_MEMORY = r"""
 def rss_kib():
     with open("/proc/self/status") as fh:
         for line in fh:
@@ -61,6 +58,13 @@ def rss_kib():
 def reset_peak():
     with open("/proc/self/clear_refs", "w") as fh:
         fh.write("5")
+"""
+
+CHILD = PEAK_MEMORY + r"""
+import json, resource, sys, time
+which, path = sys.argv[1], sys.argv[2]
+import numpy, pandas
+import plgafit.io
 reset_peak()
 base = rss_kib()
 t0 = time.perf_counter()

@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from loader_benchmark import PEAK_MEMORY
 from plgafit.models.viscoelastic import plga_relaxation_modulus
 
 T = 323.15
@@ -32,29 +33,21 @@ TAU_M = 6.4e-32 * math.exp(206e3 / (8.314462618 * T))
 HEADER = ("# plgafit tidy csv v1\n# kind: stress_relaxation\n# sample: scaling\n"
           "time [s],stress [MPa],strain [%],modulus [MPa],temperature [°C]\n")
 
-CHILD = r"""
+CHILD = PEAK_MEMORY + r"""
 import json, sys, time, warnings
 import numpy, pandas, scipy.optimize, lmfit
 import plgafit.io
 from plgafit.fitting.relaxation import fit_relaxation_step
-def peak_kib():
-    with open("/proc/self/status") as fh:
-        for line in fh:
-            if line.startswith("VmHWM:"):
-                return int(line.split()[1])
-def reset():
-    with open("/proc/self/clear_refs", "w") as fh:
-        fh.write("5")
 warnings.simplefilter("ignore")
-reset(); base = peak_kib()
+reset_peak(); base = rss_kib()
 t0 = time.perf_counter()
 m = plgafit.io.load(sys.argv[1])
 t1 = time.perf_counter()
-load_kib = peak_kib() - base
+load_kib = rss_kib() - base
 tau = fit_relaxation_step(m.steps[0])
 t2 = time.perf_counter()
 print(json.dumps({"load_s": t1 - t0, "fit_s": t2 - t1, "load_kib": load_kib,
-                  "total_kib": peak_kib() - base, "tau_m": tau["tau_m"],
+                  "total_kib": rss_kib() - base, "tau_m": tau["tau_m"],
                   "ln_se": tau["ln_tau_m_stderr"]}))
 """
 
