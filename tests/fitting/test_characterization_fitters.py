@@ -127,6 +127,24 @@ def test_a_second_mechanism_is_reported_as_a_double_tan_delta_peak():
     assert out["tan_delta_peaks"][1] == pytest.approx(336.0, abs=0.5)
 
 
+@pytest.mark.parametrize("seed", range(40))
+def test_prominent_maxima_match_scipy_signal_find_peaks(seed):
+    # scipy.signal.find_peaks(prominence=...) is the independent reference of the definition;
+    # rounded noise makes flat tops and ties, the cases where the two could differ.
+    from scipy.signal import find_peaks
+
+    from plgafit.fitting.dma import _prominent_maxima
+
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(3, 400))
+    x = np.linspace(290.0, 340.0, n)
+    y = np.round(np.sin(x / rng.uniform(1, 8)) + rng.normal(0, 0.3, n), int(rng.integers(0, 3)))
+    y += 3.0  # positive, as tan delta is: the threshold is a fraction of max(y)
+    fraction = float(rng.uniform(0.0, 0.3))
+    idx, _ = find_peaks(y, prominence=fraction * float(np.max(y)))
+    assert _prominent_maxima(x, y, fraction) == [float(x[i]) for i in idx]
+
+
 def _sweep(T, n_per_decade=5, f_min=1e-3, f_max=99.0):
     f = np.geomspace(f_min, f_max, int(n_per_decade * math.log10(f_max / f_min)) + 1)
     w = 2 * math.pi * f

@@ -79,9 +79,30 @@ def fit_set(name: str) -> tuple[dict, LinearFit]:
 
 @pytest.mark.parametrize("name", sorted(BARS))
 def test_certified_values(name):
+    check_certified(name, BARS[name], filip_err=1e-6)
+
+
+# The blocked path (a design of more rows than linear._CHUNK_ROWS, factorised a block at a time)
+# on the same sets, with blocks of 5 rows so that every set takes it (Filip's 11 columns span
+# three blocks). Measured minima with 3, 5 and 7 rows a block: the bars of BARS hold, except
+# Filip's parameters (6.8 digits with 7-row blocks, 7.5 with 3): each block's reduction adds
+# rounding of order eps·κ on a set of κ = 5.2e9, so its bar is one digit lower, 6, and its
+# error in units of the SD (measured up to 7e-7 with blocks of 3 to 13 rows) is held to 1e-5.
+BLOCKED_BARS = {**BARS, "Filip": (6, 7, 7)}
+
+
+@pytest.mark.parametrize("name", sorted(BARS))
+def test_certified_values_by_blocks_of_rows(name, monkeypatch):
+    from plgafit.fitting import linear
+
+    monkeypatch.setattr(linear, "_CHUNK_ROWS", 5)
+    check_certified(name, BLOCKED_BARS[name], filip_err=1e-5)
+
+
+def check_certified(name, bars, filip_err):
     d, fit = fit_set(name)
     cert = d["certified"]
-    bar_p, bar_sd, bar_rsd = BARS[name]
+    bar_p, bar_sd, bar_rsd = bars
     assert fit.dof == cert["degrees_of_freedom"]
     assert fit.rank == len(d["parameters"])
     params = cert["parameters"]
@@ -102,10 +123,10 @@ def test_certified_values(name):
     assert lre(fit.residual_sd, cert["residual_standard_deviation"]) >= bar_rsd
     # The error in units of the SD is what matters statistically. Measured maxima: Filip 6.9e-8,
     # Pontius 1.3e-11, Norris 9.3e-12, Longley 2.4e-12, the others < 3e-13; each bar is about a
-    # digit above (1e-6 for Filip, 1e-10 for the rest).
+    # digit above (filip_err for Filip, 1e-10 for the rest).
     err = np.array([abs(fit.coef[i] - params[p]["value"]) / params[p]["sd"]
                     for i, p in enumerate(d["parameters"])])
-    assert err.max() < (1e-6 if name == "Filip" else 1e-10)
+    assert err.max() < (filip_err if name == "Filip" else 1e-10)
 
 
 def test_filip_condition_number_is_reported():

@@ -778,6 +778,16 @@ def test_V5_temperature_at_or_below_absolute_zero(inputs, header, row, cell):
     assert "0 K" in str(exc)
 
 
+@pytest.mark.parametrize("cell", ["1e308", "1.7976931348623157e308", "6000"])
+def test_V5_temperature_hotter_than_any_instrument(inputs, cell):
+    # 5000 K is above the hottest thermal analyser (about 2,700 K); 1e308 °C also overflowed the
+    # TGA hold's nominal-temperature rounding before this check (found by the loader fuzz suite).
+    base = [(t, s, e, "313.15") for t, s, e, _ in SR_ROWS]
+    path = inputs.write("hot.csv", sr_text(replace_cell(base, 2, 3, cell), header=K_HEADER))
+    exc = inputs.error(path, line=6, column="temperature")
+    assert "5000 K" in str(exc)
+
+
 # ================================================================================================
 # V6 contact angles
 
@@ -1075,6 +1085,25 @@ def test_F14_a_ua_signal_name_of_megabytes_is_split_in_linear_time(inputs):
     assert seconds < LINEAR_SECONDS, seconds
     assert m.kind == "tga_isothermal"
     assert ("mass", "Weight", "mg") in {(c.quantity, c.name, c.unit) for c in m.meta.columns}
+
+
+def test_F7_a_quote_mark_in_the_header_does_not_swallow_data_rows(inputs):
+    # pandas' skiprows honours quoting: an unclosed '"' in a header line made the rows after it
+    # one quoted "header line", and a TRIOS ramp loaded with no rows (found by the fuzz hunt).
+    import tempfile
+    from pathlib import Path
+
+    from plgafit.synth import generate, write
+
+    with tempfile.TemporaryDirectory() as seed_dir:  # not in the checked input folder
+        record = write(generate("dma_temperature_sweep", seed=1),
+                       Path(seed_dir) / "ramp.txt", "trios_text")
+        text = record.path.read_text(encoding="utf-8")
+    text = text.replace("[File Parameters]\n", '[File Parameters]\nCompany\t"Acme\n', 1)
+    m = inputs.load(inputs.write("quote_in_header.txt", text))
+    assert m.ramps[0].temperature.size == record.steps[0].arrays["temperature"].size
+    np.testing.assert_allclose(m.ramps[0].temperature, record.steps[0].arrays["temperature"],
+                               rtol=record.rtol)  # the file's own printed precision
 
 
 def test_F7_a_first_row_of_a_million_fields_is_named_at_once(inputs):

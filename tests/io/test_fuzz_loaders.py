@@ -784,7 +784,10 @@ def _mutants(draw, family: str):
 @pytest.mark.parametrize("family", FAMILIES)
 def test_mutants_load_or_are_refused_cleanly(tmp_path, family):
     # 60 inputs per family, 420 in all: the default tier's share, a few seconds on 2 cores.
-    @settings(max_examples=60, deadline=None, database=None, suppress_health_check=[_FIXTURE])
+    # Derandomized, so every run (and CI) draws the same inputs: a new failure is found by a
+    # campaign and fixed with a test, never by a red CI on an unrelated commit.
+    @settings(max_examples=60, deadline=None, database=None, derandomize=True,
+              suppress_health_check=[_FIXTURE])
     @given(mutant=_mutants(family))
     def check(mutant):
         name, chain, data, suffix = mutant

@@ -116,7 +116,7 @@ def text_layouts(draw):
     return fmt, kind, options, draw(st.integers(0, 2**16))
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[FIXTURE])
+@settings(max_examples=40, deadline=None, derandomize=True, suppress_health_check=[FIXTURE])
 @given(layout=text_layouts())
 def test_units_delimiters_decimal_marks_and_newlines_round_trip(tmp_path, layout):
     fmt, kind, options, seed = layout
@@ -129,7 +129,7 @@ def test_units_delimiters_decimal_marks_and_newlines_round_trip(tmp_path, layout
     assert_round_trip(record, m, record.rtol)
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[FIXTURE])
+@settings(max_examples=25, deadline=None, derandomize=True, suppress_health_check=[FIXTURE])
 @given(encoding=st.sampled_from(["utf-8", "utf-8-sig", "utf-16-le-bom", "utf-16-be-bom",
                                  "cp1252"]),
        kind=st.sampled_from(["stress_relaxation", "dma_frequency_sweep", "tga_isothermal"]),

@@ -123,11 +123,30 @@ def tg_from_ramp(T: np.ndarray, storage: np.ndarray, loss: np.ndarray,
 
 
 def _prominent_maxima(x: np.ndarray, y: np.ndarray, fraction: float) -> list[float]:
-    """x of every interior local maximum whose prominence is at least ``fraction`` of max(y)."""
-    from scipy.signal import find_peaks
+    """x of every interior local maximum whose prominence is at least ``fraction`` of max(y).
 
-    idx, _ = find_peaks(y, prominence=fraction * float(np.max(y)))
-    return [float(x[i]) for i in idx]
+    The prominence of a maximum is its height above the higher of the two lowest points that lie
+    between it and the nearest higher sample on either side (or that end of the data): the
+    definition of ``scipy.signal.peak_prominences``, whose import (all of scipy.stats, about
+    0.4 s) this module avoids. A flat top counts once, at its middle sample; a run at either end
+    of the data is not a maximum.
+    """
+    y = np.asarray(y, dtype=float)
+    threshold = fraction * float(np.max(y))
+    starts = np.flatnonzero(np.r_[True, y[1:] != y[:-1]])  # runs of equal values, collapsed
+    ends = np.r_[starts[1:], y.size] - 1
+    v = y[starts]
+    tops = np.flatnonzero((v[1:-1] > v[:-2]) & (v[1:-1] > v[2:])) + 1
+    found = []
+    for j in tops:
+        left, right = v[:j][::-1], v[j + 1:]
+        bases = []
+        for side in (left, right):
+            higher = np.flatnonzero(side > v[j])
+            bases.append(side[: higher[0] if higher.size else side.size].min())
+        if v[j] - max(bases) >= threshold:
+            found.append(float(x[(starts[j] + ends[j]) // 2]))
+    return found
 
 
 def fit_temperature_sweep(m: DMATemperatureSweep) -> FitResult:

@@ -47,6 +47,11 @@ _EPS = float(np.finfo(float).eps)
 #: data whose scatter is below ~1e-13·n relative, which no measurement has.
 _EXACT_ULPS = 1000.0
 
+#: Rows of the design reduced at a time. A design with more rows is factorised block by block
+#: (:func:`_tsqr`), so a fit of 10^7 points needs the memory of one block (2^16 rows x p), not
+#: three copies of the design; with fewer rows, one QR, whose residual is the more accurate.
+_CHUNK_ROWS = 1 << 16
+
 
 @dataclass(frozen=True)
 class LinearFit:
@@ -104,7 +109,11 @@ class LinearFit:
         for name in ("coef", "covariance", "stderr", "residuals", "unscaled_covariance"):
             value = getattr(self, name)
             if value is not None:
-                arr = np.array(value, dtype=float)
+                # An array lstsq has already frozen is kept as it is (a copy of the residuals
+                # would double a large fit's memory); anything else is copied.
+                frozen = (isinstance(value, np.ndarray) and value.dtype == float
+                          and not value.flags.writeable and value.base is None)
+                arr = value if frozen else np.array(value, dtype=float)
                 arr.setflags(write=False)
                 object.__setattr__(self, name, arr)
 
@@ -172,7 +181,7 @@ def _as_data(X, y, sigma, names) -> tuple[np.ndarray, np.ndarray, np.ndarray | N
             raise FitError(f"lstsq: column '{names[j]}' (#{j + 1}) is not finite at rows "
                            f"{_rows(bad)}")
     if sigma is not None:
-        sigma = np.broadcast_to(np.asarray(sigma, dtype=float), y.shape).copy()
+        sigma = np.broadcast_to(np.asarray(sigma, dtype=float), y.shape)
         bad = np.flatnonzero(~(np.isfinite(sigma) & (sigma > 0)))
         if bad.size:
             # BAD_INPUTS.md V11: a zero sigma must never become an infinite weight.
@@ -239,12 +248,7 @@ def lstsq(X, y, sigma=None, *, names: Sequence[str] | None = None) -> LinearFit:
     X, y, sigma, names = _as_data(X, y, sigma, names)
     n, p = X.shape
     weighted = sigma is not None
-    # sigma is _as_data's own copy: the weights take its place
-    w = np.reciprocal(sigma, out=sigma) if weighted else np.ones(n)
-    Xw = X * w[:, None]
-    yw = y * w
-
-    scale = np.linalg.norm(Xw, axis=0)
+    scale = _column_norms(X, sigma)
     zero = np.flatnonzero(scale == 0.0)
     if zero.size:
         j = int(zero[0])
@@ -252,31 +256,30 @@ def lstsq(X, y, sigma=None, *, names: Sequence[str] | None = None) -> LinearFit:
     if not np.all(np.isfinite(scale)):
         j = int(np.flatnonzero(~np.isfinite(scale))[0])
         raise FitError(f"lstsq: column '{names[j]}' (#{j + 1}) overflows (norm is inf)")
-    Xw /= scale  # in place: the scaled design is the only copy of X kept (BAD_INPUTS.md F10)
-
-    Q, R = np.linalg.qr(Xw, mode="reduced")
-    del Xw
+    if n <= _CHUNK_ROWS:
+        R, qty, rw, yw_norm = _qr_solve(X, y, sigma, scale)
+    else:
+        R, qty = _tsqr(X, y, sigma, scale)
     sv = np.linalg.svd(R, compute_uv=False)
     tol = max(n, p) * _EPS * sv[0]  # numpy.linalg.matrix_rank's default tolerance
     rank = int(np.count_nonzero(sv > tol))
     cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else math.inf
     if rank < p:
         raise FitError(_not_identifiable(R, names, rank, cond, tol))
-
-    qty = Q.T @ yw
-    coef = solve_triangular(R, qty, lower=False) / scale
-    rw = Q @ qty
-    np.subtract(yw, rw, out=rw)
-    del Q
+    coef_scaled = solve_triangular(R, qty, lower=False)
+    coef = coef_scaled / scale
+    if n > _CHUNK_ROWS:
+        rw, yw_norm = _weighted_residuals(X, y, sigma, coef)
     rss = float(rw @ rw)
     dof = n - p
     # With dof = 0 the residuals vanish whatever the data: that says nothing, so it is not an
     # "exact fit" (and, unweighted, there is then no stderr at all).
-    exact = dof > 0 and bool(
-        math.sqrt(rss) <= _EXACT_ULPS * n * _EPS * float(np.linalg.norm(yw)))
+    exact = dof > 0 and bool(math.sqrt(rss) <= _EXACT_ULPS * n * _EPS * yw_norm)
     if exact:
-        rw = np.zeros_like(rw)
+        rw[:] = 0.0
         rss = 0.0
+    residuals = rw if sigma is None else np.multiply(rw, sigma, out=rw)
+    residuals.setflags(write=False)
 
     # R⁻¹ by LAPACK trtri (as dpotri does for (RᵀR)⁻¹): same accuracy as solving R X = I, but
     # without a multi-right-hand-side BLAS call whose threads cost ~1 ms on a busy machine.
@@ -307,11 +310,75 @@ def lstsq(X, y, sigma=None, *, names: Sequence[str] | None = None) -> LinearFit:
     log.debug("lstsq: n=%d p=%d weighted=%s cond=%.3g rss=%.6g exact=%s", n, p, weighted, cond,
               rss, exact)
     return LinearFit(
-        coef=coef, covariance=covariance, stderr=stderr, residuals=np.divide(rw, w, out=rw),
+        coef=coef, covariance=covariance, stderr=stderr, residuals=residuals,
         rss=rss, dof=dof,
         residual_sd=residual_sd, condition_number=cond, rank=rank, exact_fit=exact,
         names=names, weighted=weighted, unscaled_covariance=unscaled,
     )
+
+
+def _chunks(n: int):
+    """Row slices of at most :data:`_CHUNK_ROWS` rows covering ``range(n)``."""
+    return (slice(i, min(n, i + _CHUNK_ROWS)) for i in range(0, n, _CHUNK_ROWS))
+
+
+def _weighted(a: np.ndarray, sigma, rows: slice) -> np.ndarray:
+    """Rows ``rows`` of W^½a (a new array), for the design (2-D) or the observations (1-D)."""
+    if sigma is None:
+        return np.array(a[rows], dtype=float)
+    w = 1.0 / sigma[rows]
+    return a[rows] * (w[:, None] if a.ndim == 2 else w)
+
+
+def _column_norms(X, sigma) -> np.ndarray:
+    """2-norms of the columns of W^½X, a block of rows at a time (no copy of the design)."""
+    parts = [np.linalg.norm(_weighted(X, sigma, rows), axis=0) for rows in _chunks(X.shape[0])]
+    return np.linalg.norm(np.array(parts), axis=0)
+
+
+def _qr_solve(X, y, sigma, scale) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """R and Q_sᵀy_w of the scaled design in one QR, with the residual y_w − Q_s Q_sᵀ y_w.
+
+    The residual from Q rather than from y_w − X_w b is accurate to ~eps·‖y_w‖ even when X·b
+    cancels heavily (Filip).
+    """
+    Xw, yw = _weighted(X, sigma, slice(None)), _weighted(y, sigma, slice(None))
+    Xw /= scale
+    Q, R = np.linalg.qr(Xw, mode="reduced")
+    del Xw
+    qty = Q.T @ yw
+    rw = Q @ qty
+    np.subtract(yw, rw, out=rw)
+    return R, qty, rw, float(np.linalg.norm(yw))
+
+
+def _tsqr(X, y, sigma, scale) -> tuple[np.ndarray, np.ndarray]:
+    """R and Q_sᵀy_w of the scaled design, by QR of one block of rows at a time.
+
+    Each block is stacked under the triangular factor so far and reduced by Householder QR
+    (a "tall-skinny QR"): the same R, up to the signs of its rows, as one QR of all rows, in
+    memory of one block instead of three copies of the design (BAD_INPUTS.md F10).
+    """
+    p = X.shape[1]
+    R = np.zeros((0, p))
+    qty = np.zeros(0)
+    for rows in _chunks(X.shape[0]):
+        Xw = _weighted(X, sigma, rows)
+        Xw /= scale
+        Q, R = np.linalg.qr(np.vstack([R, Xw]), mode="reduced")
+        qty = Q.T @ np.concatenate([qty, _weighted(y, sigma, rows)])
+    return R, qty
+
+
+def _weighted_residuals(X, y, sigma, coef) -> tuple[np.ndarray, float]:
+    """y_w − X_w b and ‖y_w‖, a block of rows at a time."""
+    rw = np.empty(X.shape[0])
+    norms = []
+    for rows in _chunks(X.shape[0]):
+        yw = _weighted(y, sigma, rows)
+        norms.append(float(np.linalg.norm(yw)))
+        rw[rows] = yw - _weighted(X, sigma, rows) @ coef
+    return rw, float(np.linalg.norm(norms))
 
 
 def _not_identifiable(R: np.ndarray, names: tuple[str, ...], rank: int, cond: float,

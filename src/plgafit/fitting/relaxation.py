@@ -140,6 +140,13 @@ def _weighted_line(t, y, s):
     return fit, cov, redchi
 
 
+def _valid(mask: np.ndarray, *arrays: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The ``mask`` rows of each array; the arrays themselves, not copies, when all are kept."""
+    if mask.all():
+        return arrays
+    return tuple(a[mask] for a in arrays)
+
+
 def relaxation_window(t: np.ndarray, E: np.ndarray) -> dict:
     """Find the log-linear window of one relaxation curve (module docstring).
 
@@ -147,7 +154,7 @@ def relaxation_window(t: np.ndarray, E: np.ndarray) -> dict:
     valid points, the noise model ``a`` and ``b`` and the iterations used.
     """
     valid = np.isfinite(t) & np.isfinite(E) & (E > 0) & (t > 0)
-    tv, Ev = t[valid], E[valid]
+    tv, Ev = _valid(valid, t, E)
     if tv.size and np.ptp(Ev) == 0:
         raise FitError(f"stress relaxation: model not identifiable: E(t) is constant "
                        f"({Ev[0]:g} Pa) on all {tv.size} points")
@@ -224,21 +231,22 @@ def fit_relaxation_step(step: RelaxationStep) -> dict:
     ``redchi``, ``r_squared``, ``curvature_z``, ``flags``.
     """
     w = relaxation_window(step.time, step.modulus)
-    tv = step.time[w["mask"]]
-    Ev = step.modulus[w["mask"]]
-    lines = step.lines[w["mask"]]
+    tv, Ev, lines = _valid(w["mask"], step.time, step.modulus, step.lines)
     a, b, i0, i1 = w["a"], w["b"], w["start"], w["stop"]
-    t, y = tv[i0:i1], np.log(Ev[i0:i1])
+    t, ln_E = tv[i0:i1], np.log(Ev[i0:i1])
     # weights from the model, not the readings: first the smoothed signal, then the line
     # The log of a noisy reading is biased low by σ²/2 (E[ln(E + ε)] = ln E − σ_ln²/2 + ...,
     # 0.005 at the window's end, a signal-to-noise of 10): added back, or the tail bends the
     # line down (τ_m −0.01 %, 1-2 stderr at 1 % strain)
-    s = _sigma_ln(np.maximum(w["smooth"][i0:i1], 1e-300), a, b)
-    fit, cov, redchi = _weighted_line(t, y + 0.5 * s**2, s)
-    for _ in range(2):
-        s = _sigma_ln(np.exp(fit.coef[0] + fit.coef[1] * t), a, b)
-        fit, cov, redchi = _weighted_line(t, y + 0.5 * s**2, s)
-    y = y + 0.5 * s**2
+    s = _sigma_ln(np.maximum(w.pop("smooth")[i0:i1], 1e-300), a, b)
+    for k in range(3):
+        if k:
+            s = _sigma_ln(np.exp(fit.coef[0] + fit.coef[1] * t), a, b)
+        y = np.multiply(s, s)
+        y *= 0.5
+        y += ln_E
+        fit, cov, redchi = _weighted_line(t, y, s)
+    del ln_E
     c0, slope = fit.coef
     if not slope < 0:
         raise FitError(f"stress relaxation at {step.name}: E(t) does not decay in the window "
@@ -250,10 +258,20 @@ def fit_relaxation_step(step: RelaxationStep) -> dict:
     var_ln_start = cov[0, 0] + t0**2 * cov[1, 1] + 2.0 * t0 * cov[0, 1]
     E_start = math.exp(c0 + slope * t0)
     E_m = math.exp(c0)
-    wts = 1.0 / s**2
-    ybar = np.sum(wts * y) / np.sum(wts)
-    r2 = 1.0 - float(np.sum(wts * (y - (c0 + slope * t)) ** 2) / np.sum(wts * (y - ybar) ** 2))
-    q = lstsq(np.column_stack([np.ones_like(t), t - t.mean(), (t - t.mean()) ** 2]), y, sigma=s)
+    # weighted R² = 1 − χ²/Σ w (y − ȳ_w)², w = 1/s²: χ² is the line's own rss
+    wts = np.reciprocal(s)
+    wts *= wts
+    ybar = float(wts @ y) / float(wts.sum())
+    dev = y - ybar
+    dev /= s
+    r2 = 1.0 - fit.rss / float(dev @ dev)
+    del wts, dev
+    X = np.empty((t.size, 3))
+    X[:, 0] = 1.0
+    np.subtract(t, t.mean(), out=X[:, 1])
+    np.multiply(X[:, 1], X[:, 1], out=X[:, 2])
+    q = lstsq(X, y, sigma=s)
+    del X
     q_cov = q.covariance * (q.rss / q.dof if q.dof > 0 else 1.0)
     curvature_z = float(q.coef[2] / math.sqrt(q_cov[2, 2])) if q_cov[2, 2] > 0 else 0.0
     flags = []

@@ -29,7 +29,7 @@ from pathlib import Path
 from plgafit.atomic import is_own_output
 from plgafit.errors import LoaderError, UsageError
 from plgafit.io import netzsch, table, trios_json, trios_lims, trios_text, ua
-from plgafit.io._text import NotUTF8, read_text_file
+from plgafit.io._text import NotUTF8, read_text_file, release
 from plgafit.io.build import build
 from plgafit.io.parsed import ParsedFile
 from plgafit.types import KINDS, Measurement
@@ -78,15 +78,15 @@ def parse(path: str | Path, format: str | None = None, *, eager: bool = False) -
         return excel.read(path, raw, format)
     text = read_text_file(path, raw, eager=eager)
     del raw
-    if format is not None:
-        for module in (*_TEXT_FORMATS, table):
-            names = getattr(module, "NAMES", (getattr(module, "NAME", None),))
-            if format in names:
-                return module.read(text)
-    for module in _TEXT_FORMATS:
-        if module.sniff(text):
-            return module.read(text)
-    return table.read(text)
+    named = [m for m in (*_TEXT_FORMATS, table)
+             if format in getattr(m, "NAMES", (getattr(m, "NAME", None),))]
+    reader = named[0] if format is not None and named else next(
+        (m for m in _TEXT_FORMATS if m.sniff(text)), table)
+    pf = reader.read(text)
+    # The header and step scans of a large file are done: its pages go back before the
+    # numeric blocks are parsed, which read them again a window at a time.
+    release(text.data, 0, len(text.data))
+    return pf
 
 
 def load(

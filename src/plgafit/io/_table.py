@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from plgafit.errors import LoaderError
-from plgafit.io._text import TextFile, count_lines, in_background, newlines
+from plgafit.io._text import TextFile, count_lines, in_background, newlines, release, windows
 
 logger = logging.getLogger(__name__)
 
@@ -68,6 +68,7 @@ class _ViewReader(io.RawIOBase):
     """A zero-copy readable stream over a slice of a bytes object."""
 
     def __init__(self, data: bytes, start: int, stop: int) -> None:
+        self._data, self._start = data, start
         self._view = memoryview(data)[start:stop]
         self._pos = 0
 
@@ -77,6 +78,7 @@ class _ViewReader(io.RawIOBase):
     def readinto(self, buffer) -> int:
         n = min(len(buffer), len(self._view) - self._pos)
         buffer[:n] = self._view[self._pos : self._pos + n]
+        release(self._data, self._start, self._start + self._pos + n)  # what pandas has read
         self._pos += n
         return n
 
@@ -236,9 +238,12 @@ class Block:
             kwargs["sep"] = r"\s+"
         else:
             kwargs["sep"] = self.delimiter
-        if self.text.verbatim and self.stop == len(self.text.data):
+        if (self.text.verbatim and self.stop == len(self.text.data)
+                and self.text.data.find(b'"', 0, self.start) < 0):
             # The block runs to the end of an unaltered UTF-8 file: let pandas read the file
-            # itself, about three times faster than through a Python stream.
+            # itself, about three times faster than through a Python stream. Not past a quote
+            # mark: pandas' skiprows honours quoting, and a quote opened in the header would
+            # skip data rows as if they were header lines.
             source = self.text.path
             kwargs["skiprows"] = self.first_line - 1
             kwargs["encoding"] = self.text.encoding
@@ -328,9 +333,13 @@ class Block:
         number_bytes = _NUMBER_BYTES | {ord(decimal)}
         found = []
         count = 0
-        streams = [pattern.finditer(data, self.start, self.stop)
-                   for pattern, literal in zip(_TINY_EXPONENTS, (b"e-", b"E-"), strict=True)
-                   if data.find(literal, self.start, self.stop) >= 0]
+        # a window at a time, each given back once scanned: the scan runs while the columns
+        # are in memory, and must not add the block's own pages to them
+        patterns = [p for p, literal in zip(_TINY_EXPONENTS, (b"e-", b"E-"), strict=True)
+                    if any(data.find(literal, a, b) >= 0
+                           for a, b in windows(data, self.start, self.stop))]
+        streams = [(m for a, b in windows(data, self.start, self.stop)
+                    for m in pattern.finditer(data, a, b)) for pattern in patterns]
         line_end = -1
         counted_to, line = 0, 1
         for m in heapq.merge(*streams, key=lambda m: m.start()):

@@ -10,6 +10,7 @@ from __future__ import annotations
 import codecs
 import hashlib
 import logging
+import mmap
 import re
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
@@ -159,6 +160,34 @@ class TextFile:
         return LoaderError(self.path, message, **kw)
 
 
+def release(data, start: int, stop: int) -> None:
+    """Give back the pages of ``data[start:stop]`` if ``data`` is a memory map of the file.
+
+    Every page a scan touches stays in the process's resident memory for as long as the map
+    lives, so a file scanned whole would add its own size to the peak of a load (BAD_INPUTS.md
+    F10). Dropped pages (``MADV_DONTNEED``, whole pages inside the range only) are read again
+    from the page cache if touched again: the contents never change.
+    """
+    if not isinstance(data, mmap.mmap) or not hasattr(mmap, "MADV_DONTNEED"):
+        return
+    first = -(-start // mmap.PAGESIZE) * mmap.PAGESIZE
+    last = min(stop, len(data)) // mmap.PAGESIZE * mmap.PAGESIZE
+    if last > first:
+        data.madvise(mmap.MADV_DONTNEED, first, last - first)
+
+
+def windows(data, start: int, stop: int, size: int = 1 << 22):
+    """Yield ``(a, b)``: consecutive ranges of about ``size`` bytes covering ``[start, stop)``,
+    each ending after a newline (so no line spans two), releasing each range once the caller
+    has moved on to the next (:func:`release`)."""
+    a = start
+    while a < stop:
+        b = data.find(b"\n", min(a + size, stop), stop) + 1 or stop
+        yield a, b
+        release(data, a, b)
+        a = b
+
+
 def newlines(data, start: int, stop: int) -> int:
     """Number of LF bytes in ``data[start:stop]`` (bytes or a memory map).
 
@@ -168,8 +197,8 @@ def newlines(data, start: int, stop: int) -> int:
     if stop - start < (1 << 16):
         return data[start:stop].count(b"\n")
     view = np.frombuffer(data, dtype=np.uint8, count=stop - start, offset=start)
-    step = 1 << 22
-    return sum(int(np.count_nonzero(view[i : i + step] == 10)) for i in range(0, view.size, step))
+    return sum(int(np.count_nonzero(view[a - start : b - start] == 10))
+               for a, b in windows(data, start, stop))
 
 
 def count_lines(data, start: int, stop: int) -> int:
@@ -324,7 +353,8 @@ def read_text_file(path: str | Path, raw=None, eager: bool = False) -> TextFile:
     elif not eager and len(raw) > _LAZY_SIZE and _check_utf8(raw[:_HEAD], 0, final=False) is None:
         # A large file whose head is UTF-8: assume UTF-8 and check the rest in the background.
         m = _BINARY.search(raw, 0, _HEAD)
-        if m or raw.find(b"\x00", 0, _HEAD) >= 0 or raw.find(b"\r") >= 0:
+        if m or raw.find(b"\x00", 0, _HEAD) >= 0 or any(
+                raw.find(b"\r", a, b) >= 0 for a, b in windows(raw, 0, len(raw))):
             # binary bytes, NUL or CR (line endings to check): the whole-file path decides
             return read_text_file(path, raw[:], eager=True)
         encoding, data = "utf-8", raw

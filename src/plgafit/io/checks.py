@@ -12,6 +12,9 @@ import numpy as np
 
 from plgafit.io.parsed import ParsedFile, error, warn
 
+#: The hottest temperature (K) a reading may have: above any furnace of a thermal analyser
+#: (the hottest TGAs reach 2,400 °C, about 2,700 K). A hotter value is a corrupt cell.
+MAX_READING_TEMPERATURE = 5000.0
 
 def check_monotonic(pf: ParsedFile, values, lines, name: str, column_index: int | None = None):
     """Raise unless ``values`` (a time column) strictly increase: a repeat or a step back."""
@@ -31,11 +34,18 @@ def check_monotonic(pf: ParsedFile, values, lines, name: str, column_index: int 
 
 
 def check_temperature(pf: ParsedFile, T, lines, column: str, column_index: int | None = None):
-    """Raise for a temperature at or below 0 K; warn when all are below 200 K (°C as K?)."""
+    """Raise for a temperature at or below 0 K or above :data:`MAX_READING_TEMPERATURE`; warn
+    when all are below 200 K (°C as K?)."""
     if T.size and T.min() <= 0:
         k = int(np.argmax(T <= 0))
         raise error(pf, "temperature at or below 0 K", line=int(lines[k]), column=column,
                     column_index=column_index, found=float(T[k]), expected="T > 0 K")
+    if T.size and T.max() > MAX_READING_TEMPERATURE:
+        k = int(np.argmax(T > MAX_READING_TEMPERATURE))
+        raise error(pf, f"temperature above {MAX_READING_TEMPERATURE:g} K, hotter than any "
+                    "thermal analyser", line=int(lines[k]), column=column,
+                    column_index=column_index, found=float(T[k]),
+                    expected=f"0 K < T <= {MAX_READING_TEMPERATURE:g} K")
     if T.size and T.max() < 200.0:
         warn(pf, f"every temperature in '{column}' is below 200 K: are these °C labelled as K?")
 
