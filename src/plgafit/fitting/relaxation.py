@@ -130,6 +130,15 @@ def _sigma_ln(E, a: float, b: float) -> np.ndarray:
     return np.sqrt((a / E) ** 2 + b**2)
 
 
+def _debiased(ln_E: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """ln E + σ²/2: the log of the readings with the bias of the log of a noisy reading
+    (E[ln(E + ε)] = ln E − σ_ln²/2 + ...) added back; one new array."""
+    y = np.multiply(s, s)
+    y *= 0.5
+    y += ln_E
+    return y
+
+
 def _weighted_line(t, y, s):
     X = np.empty((t.size, 2))
     X[:, 0] = 1.0
@@ -239,12 +248,11 @@ def fit_relaxation_step(step: RelaxationStep) -> dict:
     # 0.005 at the window's end, a signal-to-noise of 10): added back, or the tail bends the
     # line down (τ_m −0.01 %, 1-2 stderr at 1 % strain)
     s = _sigma_ln(np.maximum(w.pop("smooth")[i0:i1], 1e-300), a, b)
-    for k in range(3):
-        if k:
-            s = _sigma_ln(np.exp(fit.coef[0] + fit.coef[1] * t), a, b)
-        y = np.multiply(s, s)
-        y *= 0.5
-        y += ln_E
+    y = _debiased(ln_E, s)
+    fit, cov, redchi = _weighted_line(t, y, s)
+    for _ in range(2):
+        s = _sigma_ln(np.exp(fit.coef[0] + fit.coef[1] * t), a, b)
+        y = _debiased(ln_E, s)
         fit, cov, redchi = _weighted_line(t, y, s)
     del ln_E
     c0, slope = fit.coef
