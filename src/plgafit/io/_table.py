@@ -64,6 +64,11 @@ _NON_BLANK = re.compile(rb"[^ \t\r\n\f\v]+")
 _POINT_NUMBER = re.compile(rb"(?:^|[;\t ,])[+-]?\d*\.\d+(?:[eE][+-]?\d+)?(?=$|[;\t ,])", re.M)
 
 
+#: A block that starts further into the file than this is not read by pandas from the file
+#: itself (see Block._read): a header is a few kilobytes, a step a million lines in is not one.
+_PREAMBLE_BYTES = 1 << 20
+
+
 class _ViewReader(io.RawIOBase):
     """A zero-copy readable stream over a slice of a bytes object."""
 
@@ -239,11 +244,14 @@ class Block:
         else:
             kwargs["sep"] = self.delimiter
         if (self.text.verbatim and self.stop == len(self.text.data)
+                and self.start <= _PREAMBLE_BYTES
                 and self.text.data.find(b'"', 0, self.start) < 0):
             # The block runs to the end of an unaltered UTF-8 file: let pandas read the file
-            # itself, about three times faster than through a Python stream. Not past a quote
-            # mark: pandas' skiprows honours quoting, and a quote opened in the header would
-            # skip data rows as if they were header lines.
+            # itself, about three times faster than through a Python stream. Only past a header:
+            # pandas reads the lines it skips one by one (and, to split the file between its
+            # threads, holds them all in memory), so the last of several steps, a million lines
+            # in, is read through the stream. Not past a quote mark: pandas' skiprows honours
+            # quoting, and a quote opened in the header would skip data rows as header lines.
             source = self.text.path
             kwargs["skiprows"] = self.first_line - 1
             kwargs["encoding"] = self.text.encoding
@@ -316,7 +324,10 @@ class Block:
             self.text.path.name, n, len(indices), time.perf_counter() - t0,
         )
         dropped.sort()
-        tiny = self._tiny_numbers(indices, offset, decimal)
+        # A number below the range of a double reads as 0 or as a subnormal: only a column that
+        # holds one needs the text scan for its cause (a sound file of no zeros is not scanned).
+        tiny = self._tiny_numbers(indices, offset, decimal) if any(
+            np.any(np.abs(c) < _SMALLEST_NORMAL) for c in cols.values()) else ()
         return ParsedBlock(cols, lines, tuple(dropped), decimal, thousands, tiny)
 
     def _tiny_numbers(self, indices: list[int], offset: int, decimal: str) -> tuple[str, ...]:
@@ -416,6 +427,40 @@ class Block:
             if frame is None:
                 raise self._unparsable()
         return {i: [v.strip() for v in frame[i + offset]] for i in indices}
+
+    def label_runs(self, index: int) -> tuple[list[tuple[str, int]], int]:
+        """Runs of equal labels in the text column ``index`` (a step column), in file order.
+
+        Returns ``([(label, first row), ...], rows)``: each run's stripped label and the row
+        where it starts, and the number of data rows. The column is read as a category, so a
+        run of a million rows costs a code per row, not a string per row. A short row that
+        lacks the label is an error at its line; other widths are judged by the numeric read of
+        each run, which names their lines.
+        """
+        import pandas as pd
+
+        self._refuse_wide_first_row()
+        col = index + (1 if self.skip_first_field else 0)
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("error", pd.errors.ParserWarning)
+                labels = pd.read_csv(
+                    _ViewReader(self.text.data, self.start, self.stop), header=None,
+                    names=list(range(self.ncols)), usecols=[col], dtype="category",
+                    keep_default_na=False, sep=self.delimiter or r"\s+", engine="c",
+                    index_col=False, skip_blank_lines=True, encoding="utf-8",
+                )[col]
+        except (ValueError, pd.errors.ParserError, pd.errors.ParserWarning, IndexError):
+            self._diagnose([], ".", None, "raise")  # raises at a row of wrong width
+            raise self._unparsable() from None
+        names = [str(c).strip() for c in labels.cat.categories]
+        if "" in names:
+            # an empty label, or a short row that pandas padded: the walk tells them apart
+            self._diagnose([], ".", None, "raise")
+        # labels equal once stripped are one label: codes of the stripped names
+        ids = pd.factorize(pd.Index(names))[0][labels.cat.codes.to_numpy()]
+        starts = np.r_[0, np.flatnonzero(ids[1:] != ids[:-1]) + 1] if ids.size else []
+        return [(names[labels.cat.codes.iat[k]], int(k)) for k in starts], int(ids.size)
 
     def _last_field(self) -> int:
         """Index of the last field a row holds (before a trailing empty one)."""

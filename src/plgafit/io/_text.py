@@ -201,6 +201,20 @@ def newlines(data, start: int, stop: int) -> int:
                for a, b in windows(data, start, stop))
 
 
+def offset_after_lines(data, start: int, k: int) -> int:
+    """Byte offset just after the ``k``-th LF from ``start`` (``start`` itself for k = 0), or
+    ``len(data)`` when there are fewer; counted a window at a time, as :func:`newlines`."""
+    if k <= 0:
+        return start
+    for a, b in windows(data, start, len(data)):
+        view = np.frombuffer(data, dtype=np.uint8, count=b - a, offset=a)
+        found = np.flatnonzero(view == 10)
+        if found.size >= k:
+            return a + int(found[k - 1]) + 1
+        k -= found.size
+    return len(data)
+
+
 def count_lines(data, start: int, stop: int) -> int:
     """Number of lines in ``data[start:stop]`` (a last line without newline counts)."""
     n = newlines(data, start, stop)

@@ -25,11 +25,10 @@ Without the ``# plgafit tidy csv`` line the same reader serves as the generic co
 
 from __future__ import annotations
 
-import itertools
 import re
 
 from plgafit.io._table import Block
-from plgafit.io._text import TextFile
+from plgafit.io._text import TextFile, offset_after_lines
 from plgafit.io.columns import find_column
 from plgafit.io.parsed import ParsedFile, RawStep
 from plgafit.types import KINDS
@@ -192,30 +191,25 @@ def _is_unit_row(line: str, delim: str | None, n: int) -> bool:
 
 def _split_steps(pf: ParsedFile, block: Block, col: int, units, units_line: int) -> None:
     """One RawStep per run of equal labels in the step column (rows stay in file order)."""
-    labels = block.read_labels([col])[col]
-    if not labels:  # a header without rows: the step's read names the line
+    runs, rows = block.label_runs(col)
+    if not runs:  # a header without rows: the step's read names the line
         pf.steps.append(RawStep(name="", block=block, units=units, units_line=units_line))
         return
-    lines = block._line_numbers(len(labels))
-    bounds = [0] + [k for k in range(1, len(labels)) if labels[k] != labels[k - 1]] + [len(labels)]
+    lines = block._line_numbers(rows)
+    bounds = [int(lines[row]) for _, row in runs]
+    offsets = [block.start]  # offsets of the lines in bounds, found walking forward
+    line = block.first_line
+    for b in bounds:
+        offsets.append(offset_after_lines(pf.text.data, offsets[-1], b - line))
+        line = b
+    offsets = [*offsets[1:], block.stop]
     seen: set[str] = set()
-    for a, b in itertools.pairwise(bounds):
-        name = labels[a]
+    for k, (name, row) in enumerate(runs):
         if name in seen:
             raise pf.text.error(f"step '{name}' appears again after other steps",
-                                line=int(lines[a]), column=block.names[col],
+                                line=int(lines[row]), column=block.names[col],
                                 expected="the rows of each step together")
         seen.add(name)
-        start = _offset_of_line(pf.text, block.start, int(lines[a]))
-        stop = _offset_of_line(pf.text, start, int(lines[b])) if b < len(labels) else block.stop
-        sub = Block(pf.text, start, stop, int(lines[a]), block.names, block.delimiter,
-                    header_line=block.header_line)
+        sub = Block(pf.text, offsets[k], offsets[k + 1], bounds[k], block.names,
+                    block.delimiter, header_line=block.header_line)
         pf.steps.append(RawStep(name=name, block=sub, units=units, units_line=units_line))
-
-
-def _offset_of_line(text: TextFile, start: int, line: int) -> int:
-    """Byte offset where 1-based ``line`` starts (searching forward from ``start``)."""
-    pos = start
-    for _ in range(line - text.line_number(start)):
-        pos = text.data.find(b"\n", pos) + 1
-    return pos
