@@ -332,8 +332,11 @@ def _weighted(a: np.ndarray, sigma, rows: slice) -> np.ndarray:
 
 def _column_norms(X, sigma) -> np.ndarray:
     """2-norms of the columns of W^½X, a block of rows at a time (no copy of the design)."""
-    parts = [np.linalg.norm(_weighted(X, sigma, rows), axis=0) for rows in _chunks(X.shape[0])]
-    return np.linalg.norm(np.array(parts), axis=0)
+    squares = np.zeros(X.shape[1])
+    for rows in _chunks(X.shape[0]):
+        Xw = _weighted(X, sigma, rows)
+        squares += np.einsum("ij,ij->j", Xw, Xw)  # a strided sum over axis 0 is 4x slower
+    return np.sqrt(squares)
 
 
 def _qr_solve(X, y, sigma, scale) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
