@@ -72,6 +72,32 @@ def test_every_cited_bad_input_row_exists():
     assert not missing, sorted(missing)
 
 
+def test_every_bad_input_row_names_tests_that_exist():
+    # issue 10: each BAD_INPUTS.md row is referenced by a test. Each row's "Tests:" entry names
+    # test functions (a trailing * is a prefix) or test files; every name must exist under tests/,
+    # so a renamed or deleted test fails here rather than leaving a row without one.
+    defined = {m for p in (ROOT / "tests").rglob("test_*.py")
+               for m in re.findall(r"^def (test_\w+)", p.read_text("utf-8"), flags=re.M)}
+    files = {p.relative_to(ROOT).as_posix() for p in (ROOT / "tests").rglob("test_*.py")}
+    names = {p.name for p in (ROOT / "tests").rglob("test_*.py")}
+    problems = []
+    for line in (DOCS / "BAD_INPUTS.md").read_text("utf-8").splitlines():
+        row = re.match(r"^\| ([A-Z]\d+) \|", line)
+        if not row:
+            continue
+        entry = re.search(r"Tests?: (.*?)(?:\|\s*$)", line)
+        cited = re.findall(r"`([^`]+)`", entry.group(1)) if entry else []
+        refs = [c for c in cited if c.startswith(("test_", "tests/"))]
+        if not refs:
+            problems.append(f"{row.group(1)}: names no test")
+        for ref in refs:
+            found = (any(d.startswith(ref[:-1]) for d in defined) if ref.endswith("*")
+                     else ref in defined or ref in files or ref in names)
+            if not found:
+                problems.append(f"{row.group(1)}: no test {ref}")
+    assert not problems, problems
+
+
 def test_the_readme_python_examples_run(monkeypatch):
     # each ```python block of the README, run from the repository root as a user would paste it
     monkeypatch.chdir(ROOT)

@@ -112,3 +112,59 @@ def test_trailing_blank_lines_of_a_large_file(big, tmp_path):
     step = load(path).relaxations[0]
     assert step.n_points == ROWS and step.lines[-1] == ROWS + 3
     assert os.path.getsize(path) == os.path.getsize(big) + 2  # input untouched
+
+
+# BAD_INPUTS.md F10: a large relaxation file loads and fits in memory bounded by its numeric size,
+# whichever format it comes in (issue 10). Measured in a fresh process, as the peak resident
+# memory (VmHWM, file pages mapped included) over the imports.
+_PEAK_CHILD = r"""
+import json, sys, warnings
+import numpy, pandas, scipy.optimize
+import plgafit.io
+from plgafit.fitting.relaxation import fit_relaxation_step
+def hwm():
+    with open("/proc/self/status") as fh:
+        return next(int(line.split()[1]) for line in fh if line.startswith("VmHWM:"))
+with open("/proc/self/clear_refs", "w") as fh:
+    fh.write("5")
+warnings.simplefilter("ignore")
+base = hwm()
+m = plgafit.io.load(sys.argv[1])
+fits = [fit_relaxation_step(step) for step in m.steps]
+print(json.dumps({"kib": hwm() - base, "rows": m.n_points,
+                  "tau": [f["tau_m"] for f in fits], "se": [f["ln_tau_m_stderr"] for f in fits]}))
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not os.path.exists("/proc/self/clear_refs"), reason="needs Linux /proc")
+@pytest.mark.parametrize(("fmt", "options", "steps"), [
+    ("plgafit_tidy", {}, 2), ("trios_text", {}, 1), ("trios_lims", {}, 1)],
+    ids=["tidy-with-step-column", "trios-text", "trios-lims"])
+def test_F10_a_million_row_relaxation_loads_and_fits_within_5x_its_numeric_size(
+        tmp_path, fmt, options, steps):
+    import dataclasses
+    import json
+    import math
+    import subprocess
+    import sys
+
+    from plgafit.synth import Protocol, generate, write
+
+    temps = (323.15, 328.15)[:steps]
+    tau = [6.4e-32 * math.exp(206e3 / (8.314462618 * T)) for T in temps]  # paper Table 1
+    protocol = dataclasses.replace(Protocol(), relaxation_temperatures=temps,
+                                   relaxation_tau_multiple=5.0, relaxation_max_duration=1e9,
+                                   relaxation_dt=5.0 * sum(tau) / 1e6)
+    data = generate("stress_relaxation", protocol=protocol, seed=7)
+    path = write(data, tmp_path / "relaxation.txt", fmt, **options).path
+    out = subprocess.run([sys.executable, "-c", _PEAK_CHILD, str(path)], capture_output=True,
+                         text=True, check=True)
+    r = json.loads(out.stdout)
+    assert r["rows"] >= 900_000
+    # Issue 10's bound: 5x the numeric size (rows x 5 quantities x 8 bytes); measured 2.6-3.2x
+    # at 1e6-2.6e6 rows (benchmarks/scaling.py), so a regression to a copy per column fails.
+    assert r["kib"] * 1024 <= 5.0 * r["rows"] * 5 * 8
+    # and the fit is still right: each τ_m within 4 stderr of the truth (a 1-in-15,000 miss)
+    for got, se, step in zip(r["tau"], r["se"], data.steps, strict=True):
+        assert abs(math.log(got / step.params["tau_m"])) <= 4 * se
