@@ -454,3 +454,28 @@ def test_coverage_factor_is_the_student_quantile_over_the_normal_one(dof, k):
     # closed forms of the t distribution's quantile for ν = 1 (Cauchy) and ν = 2; Φ(2) =
     # 0.977249868051821 to 15 digits, so 1e-12 is the rounding of these expressions
     assert coverage_factor(dof) == pytest.approx(k, rel=1e-12)
+
+
+def test_inputs_record_how_each_file_was_parsed_and_its_rows(shipped):
+    # BAD_INPUTS.md O1: a card says how each input was read and which rows were used or dropped,
+    # checked against the files' own bytes.
+    import hashlib
+    from pathlib import Path
+
+    card, _ = shipped
+    for entry in card["inputs"]:
+        raw = Path(entry["path"]).read_bytes()
+        assert entry["sha256"] == hashlib.sha256(raw).hexdigest()
+        bom = {b"\xff\xfe": "utf-16-le", b"\xef\xbb\xbf": "utf-8-sig"}
+        expected = next((enc for b, enc in bom.items() if raw.startswith(b)), "utf-8")
+        assert entry["parser"]["encoding"] == expected, entry["path"]
+        text = raw.decode(expected.replace("-le", ""))
+        lines = text.splitlines()
+        # every row used or dropped is a line of the file: at most its line count in all
+        assert 0 < entry["rows"] + entry["dropped_rows"] <= len(lines)
+        assert all(1 <= d["line"] <= len(lines) for d in entry["dropped"])
+        if entry["format"] == "table":  # the goniometer export: "72,3;71,9" cells
+            assert (entry["parser"]["delimiter"], entry["parser"]["decimal"]) == (";", ",")
+    # the UA files' marker rows are dropped with their reasons, and listed
+    ua = [e for e in card["inputs"] if e["format"] == "ta_universal"]
+    assert ua and all(e["dropped_rows"] == len(e["dropped"]) > 0 for e in ua)

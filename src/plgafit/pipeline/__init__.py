@@ -128,9 +128,26 @@ def characterize(paths: Iterable[str | Path], *, prony_temperature: float | None
     return card, fits
 
 
+#: Dropped rows listed by line in a card's ``inputs`` (all are counted).
+_DROPPED_LISTED = 100
+
+
 def _inputs(groups: dict[str, list]) -> list[dict]:
-    return [{"path": m.meta.source.path, "sha256": m.meta.source.sha256, "kind": m.kind,
-             "format": m.meta.source.format} for ms in groups.values() for m in ms]
+    """Each input file as the card records it (BAD_INPUTS.md O1): its hash, how it was parsed,
+    and the rows used and dropped."""
+    out = []
+    for ms in groups.values():
+        for m in ms:
+            src = m.meta.source
+            out.append({
+                "path": src.path, "sha256": src.sha256, "kind": m.kind, "format": src.format,
+                "parser": {"encoding": src.encoding, "delimiter": src.delimiter,
+                           "decimal": src.decimal, "thousands": src.thousands},
+                "rows": m.n_points, "dropped_rows": len(m.meta.dropped),
+                "dropped": [{"line": int(d.line), "reason": d.reason}
+                            for d in m.meta.dropped[:_DROPPED_LISTED]],
+            })
+    return out
 
 
 def fragment(paths: Iterable[str | Path], wanted: tuple[str, ...], *,
