@@ -244,3 +244,33 @@ def test_two_writers_of_one_file_never_interleave(tmp_path):
             seen.add(data[:1])
     assert all(p.returncode == 0 for p in procs)
     assert _whole(target.read_bytes()) and seen <= {b"a", b"b"}
+
+
+def test_a_failed_fit_leaves_a_failure_report_and_no_card(data, capsys):
+    # BAD_INPUTS.md O3: a relaxation whose modulus never changes cannot be fitted; the card run
+    # says so in one line, writes a report naming every input and the reason, and no card.
+    rows = "".join(f"{step},{t},0.045,3.0,1.5,{T}\n"
+                   for step, T in (("A", 40.0), ("B", 45.0)) for t in range(1, 21))
+    (data / "stress_relaxation.txt").unlink()
+    (data / "flat_relaxation.csv").write_text(
+        "# plgafit tidy csv v1\n# kind: stress_relaxation\n"
+        "step,time [s],stress [MPa],strain [%],modulus [MPa],temperature [°C]\n" + rows,
+        encoding="utf-8")
+    out = data.parent / "out" / "card.json"
+    out.parent.mkdir()
+    before = _digest(data)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", PlgafitWarning)
+        code = main(["card", str(data), "-o", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 1 and len(err) == 1
+    assert "E(t) is constant" in err[0] and "card.report.txt" in err[0]
+    assert not out.exists()
+    report = out.with_suffix(".report.txt").read_text(encoding="utf-8")
+    assert "NOT written" in report and "E(t) is constant" in report
+    # every input file is named with its hash, as the card would have recorded it
+    for p in sorted(data.iterdir()):
+        if p.suffix == ".md" or p.name == "truth.json":
+            continue  # the folder's README and truth are not measurements (the walk skips them)
+        assert f"{p}: " in report and hashlib.sha256(p.read_bytes()).hexdigest() in report
+    assert _digest(data) == before  # inputs untouched

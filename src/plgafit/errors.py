@@ -131,6 +131,15 @@ class FitError(PlgafitError, ValueError):
     """
 
 
+class CardFitError(FitError):
+    """A fit the card needs failed; ``inputs`` are the card's records of the files it read, for
+    the failure report (BAD_INPUTS.md O3)."""
+
+    def __init__(self, message: str, inputs: list[dict]) -> None:
+        super().__init__(message)
+        self.inputs = inputs
+
+
 class HealingError(PlgafitError, RuntimeError):
     """A healing prediction cannot be completed as asked: the pore shape sharpens or necks past
     what the integrator resolves, a work or time budget runs out, or a fraction is never reached.

@@ -11,7 +11,7 @@ import sys
 
 from plgafit.cli import FIT_KINDS
 from plgafit.constants import ZERO_CELSIUS
-from plgafit.errors import UsageError
+from plgafit.errors import CardFitError, FitError, UsageError
 from plgafit.vocabulary import KIND_NAMES
 
 
@@ -109,6 +109,7 @@ def cmd_card(args) -> int:
     from plgafit.atomic import check_output, write_all_atomic
     from plgafit.card import card_text
     from plgafit.pipeline import card_report, characterize
+    from plgafit.pipeline.report import failure_report
 
     if not (math.isfinite(args.E_inf) and args.E_inf >= 0):
         raise UsageError(f"--E-inf must be a finite modulus >= 0 Pa, not {args.E_inf}")
@@ -117,9 +118,14 @@ def cmd_card(args) -> int:
     for path in (out, report_path):
         check_output(path)  # before any work: never over an input (BAD_INPUTS.md O4)
     prony_T = _celsius_to_K(args.prony_temperature, "--prony-temperature")
-    card, fits = characterize(args.paths, prony_temperature=prony_T,
-                              E_inf=args.E_inf, kinds=_kinds(args),
-                              hold_starts=_hold_starts(args))
+    try:
+        card, fits = characterize(args.paths, prony_temperature=prony_T,
+                                  E_inf=args.E_inf, kinds=_kinds(args),
+                                  hold_starts=_hold_starts(args))
+    except CardFitError as exc:
+        # a failed fit still gives a report, never a partial card (BAD_INPUTS.md O3)
+        write_all_atomic([(report_path, failure_report(exc.inputs, str(exc)).encode())])
+        raise FitError(f"{exc} (no card written; the failure report is {report_path})") from None
     report = card_report(card, fits)
     outputs = [(out, card_text(card, out).encode()), (report_path, report.encode())]
     outputs += _figures(args, fits)

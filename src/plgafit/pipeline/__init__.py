@@ -14,7 +14,13 @@ from pathlib import Path
 from typing import Any
 
 from plgafit.constants import ZERO_CELSIUS
-from plgafit.errors import ExtrapolationWarning, PlgafitError, PlgafitWarning
+from plgafit.errors import (
+    CardFitError,
+    ExtrapolationWarning,
+    FitError,
+    PlgafitError,
+    PlgafitWarning,
+)
 from plgafit.io import iter_data_files, load
 from plgafit.pipeline.report import card_report
 from plgafit.pipeline.sections import (
@@ -117,7 +123,10 @@ def characterize(paths: Iterable[str | Path], *, prony_temperature: float | None
     if not groups:
         raise PlgafitError("no instrument files found")
     card = new_card(_inputs(groups))
-    sections, fits = build_sections(groups, hold_starts=hold_starts)
+    try:
+        sections, fits = build_sections(groups, hold_starts=hold_starts)
+    except FitError as exc:
+        raise CardFitError(str(exc), card["inputs"]) from None
     card.update(sections)
     if skipped:
         card.setdefault("fits", {}).setdefault("skipped", {}).update(skipped)

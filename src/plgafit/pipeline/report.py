@@ -40,6 +40,24 @@ def _get(card: dict, dotted: str):
     return node
 
 
+def failure_report(inputs: list[dict], reason: str) -> str:
+    """The report of a card that could not be made (BAD_INPUTS.md O3): the files read, how,
+    and why the card was not written."""
+    from plgafit import __version__
+    from plgafit.atomic import MARKER
+
+    lines = [f"plgafit material card NOT written: a fit failed; {MARKER} {__version__}", "",
+             f"  reason: {reason}", "", f"  input files ({len(inputs)}):"]
+    for e in inputs:
+        parser = e.get("parser", {})
+        lines.append(f"    {e['path']}: {e.get('kind', '?')}, {e.get('format', '?')}, "
+                     f"{parser.get('encoding', '?')}, {e.get('rows', '?')} rows used, "
+                     f"{e.get('dropped_rows', 0)} dropped; sha256 {e['sha256']}")
+    lines += ["", "  No card file was written (a card that exists at the output path is from an "
+              "earlier run)."]
+    return "\n".join(lines) + "\n"
+
+
 def card_report(card: dict, fits: dict | None = None) -> str:
     """A human report of a card (and, when given, the fit reports behind it)."""
     from plgafit import __version__
