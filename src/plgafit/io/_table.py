@@ -21,7 +21,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from plgafit.errors import LoaderError
-from plgafit.io._text import TextFile, count_lines, in_background, newlines, release, windows
+from plgafit.io._text import (
+    TextFile,
+    count_lines,
+    in_background,
+    newlines,
+    offset_after_lines,
+    release,
+    windows,
+)
 
 logger = logging.getLogger(__name__)
 
@@ -324,18 +332,23 @@ class Block:
             self.text.path.name, n, len(indices), time.perf_counter() - t0,
         )
         dropped.sort()
-        # A number below the range of a double reads as 0 or as a subnormal: only a column that
-        # holds one needs the text scan for its cause (a sound file of no zeros is not scanned).
-        tiny = self._tiny_numbers(indices, offset, decimal) if any(
-            np.any(np.abs(c) < _SMALLEST_NORMAL) for c in cols.values()) else ()
+        # A number below the range of a double reads as 0 or as a subnormal: only the rows up
+        # to the last that holds one need the text scan for its cause (a time column starting
+        # at 0 s is scanned for one line, a sound file of no zeros not at all).
+        small = [np.flatnonzero(np.abs(c) < _SMALLEST_NORMAL) for c in cols.values()]
+        last = max((int(k[-1]) for k in small if k.size), default=-1)
+        tiny = () if last < 0 else self._tiny_numbers(indices, offset, decimal, offset_after_lines(
+            self.text.data, self.start, int(lines[last]) + 1 - self.first_line))
         return ParsedBlock(cols, lines, tuple(dropped), decimal, thousands, tiny)
 
-    def _tiny_numbers(self, indices: list[int], offset: int, decimal: str) -> tuple[str, ...]:
+    def _tiny_numbers(self, indices: list[int], offset: int, decimal: str,
+                      stop: int) -> tuple[str, ...]:
         """Numbers below the range of a double (BAD_INPUTS.md V2), found in the text itself.
 
-        One regular-expression pass over the block, which finds nothing in a sound file. A
-        number that reads as 0 (1e-400) is an error at its line and column: the parser would
-        silently write 0. A subnormal one (1e-320, precision lost) is returned as a warning.
+        One regular-expression pass over the block up to ``stop``, which finds nothing in a
+        sound file. A number that reads as 0 (1e-400) is an error at its line and column: the
+        parser would silently write 0. A subnormal one (1e-320, precision lost) is returned as a
+        warning.
 
         The pass is linear in the block however many such numbers a line holds: each line's
         field starts are found once, and line numbers are counted on from the previous match.
@@ -348,8 +361,8 @@ class Block:
         # are in memory, and must not add the block's own pages to them
         patterns = [p for p, literal in zip(_TINY_EXPONENTS, (b"e-", b"E-"), strict=True)
                     if any(data.find(literal, a, b) >= 0
-                           for a, b in windows(data, self.start, self.stop))]
-        streams = [(m for a, b in windows(data, self.start, self.stop)
+                           for a, b in windows(data, self.start, stop))]
+        streams = [(m for a, b in windows(data, self.start, stop)
                     for m in pattern.finditer(data, a, b)) for pattern in patterns]
         line_end = -1
         counted_to, line = 0, 1
@@ -366,8 +379,8 @@ class Block:
                 continue
             if first >= line_end:  # a new line: where its fields start
                 line_start = data.rfind(b"\n", 0, first) + 1
-                line_end = data.find(b"\n", first, self.stop)
-                line_end = self.stop if line_end < 0 else line_end
+                line_end = data.find(b"\n", first, stop)
+                line_end = stop if line_end < 0 else line_end
                 field_starts = self._field_starts(data, line_start, line_end)
             field = bisect.bisect_right(field_starts, first) - 1
             i = field - offset
