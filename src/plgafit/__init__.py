@@ -22,6 +22,7 @@ The names below are the public API of a notebook session, from files to a healin
     export_prony                               the card's Prony series for an FE code
     heal, PoreGeometry, FlowLaw,               a pore's healing along a history
     TemperatureHistory
+    healing_time_bands                         the card's uncertainty in healing times
     generate_dataset                           synthetic files with a known truth
     PlgafitError and its subclasses            what a user catches
 
@@ -55,6 +56,7 @@ _LAZY = {
     "PoreGeometry": "plgafit.healing",
     "FlowLaw": "plgafit.healing",
     "TemperatureHistory": "plgafit.healing",
+    "healing_time_bands": "plgafit.healing.bands",
     "generate_dataset": "plgafit.synth",
     "PlgafitError": "plgafit.errors",
     "LoaderError": "plgafit.errors",

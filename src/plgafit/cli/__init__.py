@@ -184,6 +184,14 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
                     help="stop a nonlinear run that takes longer (default 600 s)")
     sh.add_argument("--profile-times", metavar="T1,T2",
                     help="times in s at which to output the surface profile (JSON, --plot)")
+    band = sh.add_argument_group("uncertainty bands (with --card and --temperature)")
+    band.add_argument("--band", type=float, action="append", metavar="PERCENT",
+                      help="a central band of the healing times from the card's correlated "
+                           "uncertainties, e.g. 95 (repeatable: --band 68 --band 95)")
+    band.add_argument("--band-method", choices=("mc", "linear"), default="mc",
+                      help="Monte Carlo (default) or first-order propagation")
+    band.add_argument("--draws", type=int, default=10_000, help="Monte Carlo draws (10000)")
+    band.add_argument("--seed", type=int, default=0, help="Monte Carlo seed (0)")
     sh.add_argument("--json", action="store_true", help="print JSON, one object per history")
     sh.add_argument("--plot", metavar="FILE", help="write the healing curves to FILE (PNG)")
     sh.set_defaults(func="heal")

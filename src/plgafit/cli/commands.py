@@ -397,12 +397,13 @@ def cmd_heal(args) -> int:
             raise UsageError(f"--profile-times takes times in s such as 60,600, not "
                              f"{args.profile_times!r}") from None
     figure = None
-    out = []
+    out, results = [], []
     bar = _ProgressBar() if sys.stderr.isatty() else None
     for T, history in runs:
         res = heal(geometry, law, history, fractions=fractions, level=args.level,
                    rtol=args.rtol, profiles=profile_times, progress=bar, datum=args.datum,
                    time_budget=args.time_budget)
+        results.append(res)
         celsius = None if T is None else round(T - ZERO_CELSIUS, 6)
         entry = {"temperature_C": celsius, **res.summary()}
         if T is not None and law.viscosity is not None:
@@ -413,6 +414,8 @@ def cmd_heal(args) -> int:
         out.append(entry)
     if bar is not None:
         bar.close()
+    if args.band:
+        _add_bands(args, runs, results, out)
     if args.plot:
         from plgafit.atomic import check_output
         from plgafit.plotting import healing_figure_png
@@ -428,6 +431,38 @@ def cmd_heal(args) -> int:
 
         write_bytes_atomic(args.plot, figure)
     return 0
+
+
+def _add_bands(args, runs, results, out) -> None:
+    """Each isothermal entry's ``band``: median and bands of its healing times (issue 11 §3).
+
+    t = ξ μ(T)/γ: the reduced times ξ of the run and the card's correlated uncertainties
+    (:func:`plgafit.healing.bands.healing_time_bands`).
+    """
+    from plgafit.card import load_card
+    from plgafit.healing.bands import healing_time_bands
+
+    if not args.card:
+        raise UsageError("--band needs --card: the bands come from the card's uncertainties")
+    if any(T is None for T, _ in runs):
+        raise UsageError("--band is for isothermal runs (--temperature); a band along a "
+                         "--history is not available yet")
+    if args.level == "viscoelastic" or any(e["level"] == "viscoelastic" for e in out):
+        raise UsageError("--band rescales the reduced time of a viscous level; the "
+                         "viscoelastic level is not a reduced-time solution")
+    card = load_card(args.card)
+    for (T, _), res, entry in zip(runs, results, out, strict=True):
+        # the same seed for every temperature: the bands of one run come from the same draws
+        band = healing_time_bands(card, res.xi, [T], method=args.band_method, n=args.draws,
+                                  seed=args.seed, bands=args.band)
+        entry["band"] = {
+            "method": band["method"], "draws": band["n"], "bands_percent": band["bands"],
+            "median_s": band["median_s"][0],
+            "low_s": {b: v[0] for b, v in band["low_s"].items()},
+            "high_s": {b: v[0] for b, v in band["high_s"].items()},
+            "source": "the card's gamma, E_r, E_s and tau_m, tau_s groups with their "
+                      "correlations and dof; t = xi mu(T)/gamma",
+        }
 
 
 def _heal_table(geometry, fractions, out) -> str:
@@ -447,6 +482,19 @@ def _heal_table(geometry, fractions, out) -> str:
         times = "  ".join(f"{h['t_s']:10.4g} s ({readable_duration(h['t_s']):>9})"
                           for h in e["healing"])
         lines.append(f"  {T}  {times}")
+        band = e.get("band")
+        for b in (band or {}).get("bands_percent", []):
+            key = format(b, "g")
+            spans = "  ".join(f"{readable_duration(lo) + ' - ' + readable_duration(hi):>22}"
+                              for lo, hi in zip(band["low_s"][key], band["high_s"][key],
+                                                strict=True))
+            lines.append(f"  {key + ' %':>7}  {spans}")
+    if any("band" in e for e in out):
+        b = out[0]["band"]
+        how = (f"Monte Carlo, {b['draws']} draws" if b["method"] == "mc"
+               else "first-order propagation")
+        lines.append(f"bands: central intervals of the healing time from the card's "
+                     f"uncertainties ({how})")
     return "\n".join(lines) + "\n"
 
 

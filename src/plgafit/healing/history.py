@@ -385,6 +385,12 @@ class TemperatureHistory:
 
     def xi(self, law: FlowLaw, t) -> np.ndarray:
         """ξ(t) = ∫₀ᵗ γ/μ dt, m."""
+        return self.integral(law, t)
+
+    def integral(self, law, t) -> np.ndarray:
+        """∫₀ᵗ r(T(t′)) dt′ of any rate law with ``rate(T)`` and ``check_range(T)``: γ/μ of a
+        :class:`FlowLaw` (ξ, m), or the solvent escape rate A(T) of Eq. 14
+        (:class:`plgafit.healing.annealing.SolventKinetics`, dimensionless)."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         knots, cum = self._cumulative(law)
         out = np.empty_like(t)

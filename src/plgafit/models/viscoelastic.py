@@ -37,6 +37,7 @@ import numpy as np
 
 __all__ = [
     "ln_shear_viscosity",
+    "ln_shear_viscosity_jacobian",
     "ln_sls_loss",
     "plga_complex_modulus",
     "plga_loss",
@@ -371,6 +372,42 @@ def ln_shear_viscosity(E_s, E_r, ln_tau_s, ln_tau_m, *, exp=None, log=None):
     """
     log = np.log if log is None else log
     return ln_tau_m - math.log(3.0) + log(viscous_weight(E_s, E_r, ln_tau_s, ln_tau_m, exp=exp))
+
+
+def ln_shear_viscosity_jacobian(E_s, E_r, ln_tau_s, ln_tau_m) -> np.ndarray:
+    """Partial derivatives of :func:`ln_shear_viscosity`, analytic.
+
+    Parameters
+    ----------
+    E_s, E_r : float
+        Moduli, Pa.
+    ln_tau_s : array_like or None
+        ln τ_s (s); None without the SLS arm (its columns are then 0).
+    ln_tau_m : array_like
+        ln τ_m (s), shape (n,).
+
+    Returns
+    -------
+    ndarray, shape (n, 4)
+        ∂ ln μ/∂(E_s, E_r, ln τ_s, ln τ_m). With s = τ_1/τ_m = 1/(1 + e^{ln τ_m − ln τ_s}) and
+        w = E_r + E_s s (:func:`viscous_weight`): 1/w·(s, 1), E_s s(1 − s)/w, and
+        1 − E_s s(1 − s)/w.
+    """
+    ln_m = np.atleast_1d(np.asarray(ln_tau_m, dtype=float))
+    out = np.zeros((ln_m.size, 4))
+    if ln_tau_s is None:
+        out[:, 1] = 1.0 / E_r
+        out[:, 3] = 1.0
+        return out
+    with np.errstate(over="ignore"):
+        s = 1.0 / (1.0 + np.exp(ln_m - np.asarray(ln_tau_s, dtype=float)))
+    w = E_r + E_s * s
+    share = E_s * s * (1.0 - s) / w
+    out[:, 0] = s / w
+    out[:, 1] = 1.0 / w
+    out[:, 2] = share
+    out[:, 3] = 1.0 - share
+    return out
 
 
 def plga_relaxation_modulus(t, E_s, E_r, tau_s, tau_m):

@@ -1,0 +1,276 @@
+"""Uncertainty bands on healing times: a card's correlated uncertainties through γ/μ(T).
+
+At a constant temperature a healing time is t_f = ξ_f μ(T)/γ (PHYSICS.md §3, reduced time):
+the geometry and the healing fraction fix ξ_f, and the material only rescales time. The band
+of ln t_f at T is therefore the band of ln μ(T) − ln γ, whatever the healing level, and no
+draw needs a new integration.
+
+The uncertain inputs are the card's γ (``surface.gamma``), E_s and E_r, and the τ_m and τ_s
+Arrhenius groups, each a correlated pair (ln τ(T_ref), Q) (PHYSICS.md §1). μ(T) is the shear
+viscosity of Eq. 13, μ = (E_s τ_1 + E_r τ_m)/3 (PHYSICS.md §5), evaluated in log space by
+:func:`plgafit.models.viscoelastic.ln_shear_viscosity`. The card stores each stderr scaled by
+its coverage factor t(dof)/z (CARD.md); here the unscaled standard errors are used with the
+dof, and the groups are independent of one another, as the card states them.
+
+Two propagations, which agree on the band width to within 5 % when the relative
+uncertainties are small (tests/healing/test_bands.py):
+
+``linear``
+    First order: var(ln t) = g Σ gᵀ with the analytic gradient g of ln μ(T) − ln γ and the
+    block-diagonal covariance Σ; the band is ln t ± t_p(ν) σ, ν by Welch-Satterthwaite over
+    the blocks.
+``mc``
+    Monte Carlo: each block drawn from a Student t distribution with its dof (a bivariate one,
+    with its correlation, for an Arrhenius group), all temperatures from the same draws; the
+    median and the quantiles of t. 10,000 draws at 7 temperatures take a few milliseconds.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from plgafit.card import coverage_factor
+from plgafit.errors import UsageError
+from plgafit.models.arrhenius import ln_tau, ln_tau_jacobian
+from plgafit.models.viscoelastic import ln_shear_viscosity, ln_shear_viscosity_jacobian
+
+__all__ = ["BANDS", "MaterialUncertainty", "healing_time_bands"]
+
+#: The central probabilities of the bands reported, percent.
+BANDS = (68.0, 95.0)
+
+
+@dataclass(frozen=True)
+class MaterialUncertainty:
+    """The uncertain inputs of γ/μ(T) from a card: values, unscaled covariance and dof.
+
+    The parameter vector is ``names``: γ (N/m), E_r (Pa), ln τ_m(T_ref) and Q_m (J/mol), and,
+    with the SLS arm, E_s (Pa), ln τ_s(T_ref) and Q_s. ``blocks`` are the index groups that are
+    independent of one another, each with its dof (None: known exactly, infinite dof).
+    """
+
+    names: tuple[str, ...]
+    mean: np.ndarray
+    cov: np.ndarray
+    blocks: tuple[tuple[tuple[int, ...], float | None], ...]
+    T_ref_m: float
+    T_ref_s: float | None = None
+
+    @classmethod
+    def from_card(cls, card: dict) -> MaterialUncertainty:
+        """γ, E_r, E_s and the τ_m, τ_s groups of a card, with their stated uncertainties.
+
+        Raises
+        ------
+        UsageError
+            When the card lacks a quantity healing needs, or one has no stderr (no band can be
+            stated for a value whose uncertainty is unknown).
+        """
+        try:
+            gamma = card["surface"]["gamma"]
+            v = card["viscoelastic"]
+            E_r, g_m = v["E_r"], v["tau_m"]
+        except KeyError as exc:
+            raise UsageError(f"the card lacks {exc.args[0]!r}: a band needs /surface/gamma, "
+                             "/viscoelastic/E_r and /viscoelastic/tau_m") from None
+        names, mean, sd, blocks, corr = [], [], [], [], {}
+
+        def scalar(name, q, pointer):
+            se = _unscaled(q, pointer)
+            blocks.append(((len(names),), q.get("dof")))
+            names.append(name)
+            mean.append(q["value"])
+            sd.append(se)
+
+        def group(tag, g, pointer):
+            if g.get("sign", 1) != 1:
+                raise UsageError(f"{pointer} is a rate, not a relaxation time")
+            i = len(names)
+            names.extend([f"ln_tau_{tag}_ref", f"Q_{tag}"])
+            mean.extend([math.log(g["at_T_ref"]["value"]), g["Q"]["value"]])
+            k_ln = coverage_factor(g["at_T_ref"].get("dof"))
+            if g.get("ln_at_T_ref_stderr") is None or g["Q"].get("stderr") is None:
+                raise UsageError(f"{pointer} has no stderr: no band can be stated")
+            sd.extend([g["ln_at_T_ref_stderr"] / k_ln, _unscaled(g["Q"], f"{pointer}/Q")])
+            corr[i] = g.get("correlation") or 0.0
+            blocks.append(((i, i + 1), g["Q"].get("dof")))
+
+        scalar("gamma", gamma, "/surface/gamma")
+        scalar("E_r", E_r, "/viscoelastic/E_r")
+        group("m", g_m, "/viscoelastic/tau_m")
+        arm = "E_s" in v and "tau_s" in v
+        if arm:
+            scalar("E_s", v["E_s"], "/viscoelastic/E_s")
+            group("s", v["tau_s"], "/viscoelastic/tau_s")
+        sd = np.asarray(sd)
+        cov = np.diag(sd**2)
+        for i, r in corr.items():
+            cov[i, i + 1] = cov[i + 1, i] = r * sd[i] * sd[i + 1]
+        return cls(tuple(names), np.asarray(mean, dtype=float), cov, tuple(blocks),
+                   T_ref_m=g_m["T_ref"]["value"],
+                   T_ref_s=v["tau_s"]["T_ref"]["value"] if arm else None)
+
+    def recentred(self, T_ref_m: float, T_ref_s: float | None = None, *,
+                  correlated: bool = True) -> MaterialUncertainty:
+        """The same uncertainty with the Arrhenius pairs at other reference temperatures.
+
+        (ln τ(T_ref'), Q) = A (ln τ(T_ref), Q) with A = [[1, (1/T_ref' − 1/T_ref)/R], [0, 1]],
+        and Σ' = A Σ Aᵀ: the law and its band are unchanged. ``correlated=False`` then drops
+        the correlation of each pair, as a calculation that treats ln τ_ref and Q as independent
+        does; away from the centre of the data that inflates the band (PHYSICS.md §1).
+        """
+        mean, cov = self.mean.copy(), self.cov.copy()
+        refs = {2: (self.T_ref_m, T_ref_m)}
+        if self._index("E_s") is not None:
+            refs[5] = (self.T_ref_s, self.T_ref_s if T_ref_s is None else T_ref_s)
+        A = np.eye(mean.size)
+        for i, (old, new) in refs.items():
+            A[i, i + 1] = float(ln_tau_jacobian([new], old)[0, 1])
+        mean, cov = A @ mean, A @ cov @ A.T
+        if not correlated:
+            for i in refs:
+                cov[i, i + 1] = cov[i + 1, i] = 0.0
+        return MaterialUncertainty(self.names, mean, cov, self.blocks, T_ref_m=T_ref_m,
+                                   T_ref_s=refs[5][1] if 5 in refs else None)
+
+    def _index(self, name: str) -> int | None:
+        return self.names.index(name) if name in self.names else None
+
+    def ln_t_shift(self, params: np.ndarray, T) -> np.ndarray:
+        """ln μ(T) − ln γ for parameter vectors ``params`` (..., p) at temperatures ``T`` (K).
+
+        The log of a healing time less ln ξ_f; broadcasts ``params[..., None, :]`` against T.
+        """
+        T = np.asarray(T, dtype=float)
+        p = np.asarray(params, dtype=float)[..., None, :]
+        i_s = self._index("E_s")
+        ln_m = ln_tau(T, p[..., 3], p[..., 2], self.T_ref_m)
+        ln_s = None if i_s is None else ln_tau(T, p[..., 6], p[..., 5], self.T_ref_s)
+        E_s = 0.0 if i_s is None else p[..., i_s]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return ln_shear_viscosity(E_s, p[..., 1], ln_s, ln_m) - np.log(p[..., 0])
+
+    def gradient(self, T) -> np.ndarray:
+        """∂(ln μ − ln γ)/∂params at the card's values, shape (len(T), p), analytic."""
+        T = np.atleast_1d(np.asarray(T, dtype=float))
+        x = self.mean
+        g = np.zeros((T.size, x.size))
+        g[:, 0] = -1.0 / x[0]
+        arm = self._index("E_s") is not None
+        ln_m = ln_tau(T, x[3], x[2], self.T_ref_m)
+        ln_s = ln_tau(T, x[6], x[5], self.T_ref_s) if arm else None
+        d = ln_shear_viscosity_jacobian(x[4] if arm else 0.0, x[1], ln_s, ln_m)
+        g[:, 1] = d[:, 1]
+        g[:, 2:4] = d[:, 3:4] * ln_tau_jacobian(T, self.T_ref_m)
+        if arm:
+            g[:, 4] = d[:, 0]
+            g[:, 5:7] = d[:, 2:3] * ln_tau_jacobian(T, self.T_ref_s)
+        return g
+
+    def draws(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        """``n`` parameter vectors: each block from a Student t with its dof (normal without).
+
+        An Arrhenius pair is drawn as one bivariate t (one χ² per draw), so its correlation
+        is kept.
+        """
+        out = np.tile(self.mean, (n, 1))
+        for idx, dof in self.blocks:
+            idx = list(idx)
+            L = np.linalg.cholesky(self.cov[np.ix_(idx, idx)])
+            z = rng.standard_normal((n, len(idx))) @ L.T
+            if dof is not None and math.isfinite(dof):
+                z /= np.sqrt(rng.chisquare(dof, n) / dof)[:, None]
+            out[:, idx] += z
+        return out
+
+    def linear(self, T) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(ln t shift, σ of ln t, Welch-Satterthwaite dof) at each T, first order."""
+        T = np.atleast_1d(np.asarray(T, dtype=float))
+        g = self.gradient(T)
+        parts = []
+        for idx, dof in self.blocks:
+            idx = list(idx)
+            gb = g[:, idx]
+            parts.append((np.einsum("ti,ij,tj->t", gb, self.cov[np.ix_(idx, idx)], gb), dof))
+        var = sum(v for v, _ in parts)
+        denom = sum(v * v / d for v, d in parts if d is not None and math.isfinite(d))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            nu = np.where(denom > 0, var * var / np.where(denom > 0, denom, 1.0), np.inf)
+        return self.ln_t_shift(self.mean, T), np.sqrt(var), nu
+
+
+def _unscaled(q: dict, pointer: str) -> float:
+    """The standard error of a card quantity: its stored stderr over the coverage factor."""
+    if q.get("stderr") is None:
+        raise UsageError(f"{pointer} has no stderr: no band can be stated")
+    return q["stderr"] / coverage_factor(q.get("dof"))
+
+
+def healing_time_bands(card: dict, xi, T, *, method: str = "mc", n: int = 10_000,
+                       seed: int | None = 0, bands=BANDS) -> dict:
+    """Median and central bands of the healing times t = ξ μ(T)/γ at temperatures T.
+
+    Parameters
+    ----------
+    card
+        A material card (its γ, E_r, E_s and τ_m, τ_s groups with their uncertainties).
+    xi
+        Reduced times ξ_f (m) of the healing fractions, from :func:`plgafit.healing.heal`
+        (``HealingResult.xi``); shape (f,).
+    T
+        Temperatures, K; shape (k,).
+    method
+        ``"mc"`` (Monte Carlo, ``n`` draws, ``seed``) or ``"linear"`` (first order).
+    bands
+        Central probabilities, percent (default 68 and 95).
+
+    Returns
+    -------
+    dict
+        ``{"method", "n", "bands", "median_s" (k, f), "low_s"/"high_s": {band: (k, f)}}``,
+        times in s, as nested lists.
+    """
+    from scipy.special import ndtri, stdtrit
+
+    if method not in ("mc", "linear"):
+        raise UsageError(f"method must be 'mc' or 'linear', not {method!r}")
+    bands = tuple(float(b) for b in bands)
+    if not all(0.0 < b < 100.0 for b in bands):
+        raise UsageError(f"bands are central probabilities in percent in (0, 100), not {bands}")
+    if not (isinstance(n, int) and 100 <= n <= 10_000_000):
+        raise UsageError(f"n must be a number of draws from 100 to 1e7, not {n!r}")
+    mu = MaterialUncertainty.from_card(card)
+    ln_xi = np.log(np.atleast_1d(np.asarray(xi, dtype=float)))
+    T = np.atleast_1d(np.asarray(T, dtype=float))
+    low, high = {}, {}
+    if method == "linear":
+        shift, sd, nu = mu.linear(T)
+        centre = shift[:, None] + ln_xi[None, :]
+        median = np.exp(centre)
+        for b in bands:
+            p = 0.5 + b / 200.0
+            k = np.where(np.isfinite(nu), stdtrit(np.where(np.isfinite(nu), nu, 1.0), p),
+                         ndtri(p))
+            low[b] = np.exp(centre - (k * sd)[:, None])
+            high[b] = np.exp(centre + (k * sd)[:, None])
+    else:
+        rng = np.random.default_rng(seed)
+        draws = mu.draws(n, rng)
+        # a draw of γ or of a modulus at or below 0 is not a material: it is left out
+        ok = np.all(draws[:, [mu._index(x) for x in ("gamma", "E_r", "E_s") if x in mu.names]]
+                    > 0, axis=1)
+        shift = mu.ln_t_shift(draws[ok], T)                      # (draws, k)
+        qs = [50.0] + [q for b in bands for q in (50.0 - b / 2.0, 50.0 + b / 2.0)]
+        pct = np.percentile(shift, qs, axis=0)                   # (len(qs), k)
+        median = np.exp(pct[0][:, None] + ln_xi[None, :])
+        for j, b in enumerate(bands):
+            low[b] = np.exp(pct[1 + 2 * j][:, None] + ln_xi[None, :])
+            high[b] = np.exp(pct[2 + 2 * j][:, None] + ln_xi[None, :])
+        n = int(ok.sum())
+    return {"method": method, "n": n if method == "mc" else None, "bands": list(bands),
+            "median_s": median.tolist(),
+            "low_s": {f"{b:g}": low[b].tolist() for b in bands},
+            "high_s": {f"{b:g}": high[b].tolist() for b in bands}}
