@@ -46,6 +46,8 @@ BENCHMARKS = {
     "healing_work_precision": ("healing_work_precision.py", ["--markdown"],
                                ["--markdown", "--quick"],
                                "every healing level: wall time against error"),
+    "healing_bands": ("healing_bands.py", [], ["--quick"],
+                      "uncertainty bands on healing times: Monte Carlo against first order"),
     "peer_pyvisco": ("peer_pyvisco.py", [], ["--quick"],
                      "plgafit against pyvisco on the same synthetic PLGA data"),
 }
