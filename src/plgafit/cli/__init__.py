@@ -85,6 +85,18 @@ def _command(sub, only: str | None, name: str, **kwargs):
     return parser if only is None or only == name else _Unbuilt()
 
 
+def _geometry_options(parser) -> None:
+    """The pore geometry options of ``heal`` and ``fit-healing``."""
+    geo = parser.add_argument_group(
+        "geometry (every length needs its unit: 2.5um, 25um, 91.6um3)")
+    geo.add_argument("--a0", help="pore half-width, e.g. 2.5um")
+    geo.add_argument("--b0", help="pore depth, e.g. 7um")
+    geo.add_argument("--H0", help="film thickness, e.g. 25um")
+    geo.add_argument("--volume", help="pore volume, e.g. 91.6um3")
+    geo.add_argument("--aspect", type=float, help="a0/b0")
+    geo.add_argument("--base", choices=BASES, default="free-slip")
+
+
 def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     """The argument parser (exposed for documentation and tests).
 
@@ -133,6 +145,18 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
                             help="fit the first SECONDS of each hold (default 3600, the "
                             "paper's first hour) or 'all'")
         sf.set_defaults(func="fit")
+    fh = _command(sub, only, "fit-healing",
+                  help="fit gamma/mu0 (and Q) to observed healing times of one pore geometry")
+    fh.add_argument("path", metavar="FILE",
+                    help="CSV: temperature [°C], time [s], optional stderr [s] and healed "
+                    "(fraction, default --healed)")
+    _geometry_options(fh)
+    fh.add_argument("--Q", type=float, help="hold the activation energy fixed, J/mol")
+    fh.add_argument("--healed", type=float, default=0.85,
+                    help="healed fraction of rows without a 'healed' column (default 0.85)")
+    fh.add_argument("--level", default="auto", choices=HEALING_LEVELS)
+    fh.add_argument("--json", action="store_true", help="print the fit as JSON")
+    fh.set_defaults(func="fit_healing")
     sv = _command(sub, only, "validate-card", help="check a material card against its schema")
     sv.add_argument("card", metavar="CARD")
     sv.set_defaults(func="validate")
@@ -159,13 +183,7 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     mat.add_argument("--gamma-over-eta", type=float, metavar="M_PER_S",
                      help="gamma/mu with mu the shear viscosity, m/s (with --Q: the prefactor "
                      "gamma/mu0, e.g. the paper's wet film 7.9e21)")
-    geo = sh.add_argument_group("geometry (every length needs its unit: 2.5um, 25um, 91.6um3)")
-    geo.add_argument("--a0", help="pore half-width, e.g. 2.5um")
-    geo.add_argument("--b0", help="pore depth, e.g. 7um")
-    geo.add_argument("--H0", help="film thickness, e.g. 25um")
-    geo.add_argument("--volume", help="pore volume, e.g. 91.6um3")
-    geo.add_argument("--aspect", type=float, help="a0/b0")
-    geo.add_argument("--base", choices=BASES, default="free-slip")
+    _geometry_options(sh)
     sh.add_argument("--temperature", help="°C: one value, a list '37,45', or start:stop:step")
     sh.add_argument("--history", metavar="FILE",
                     help="CSV 'time [s],temperature [°C]' of breakpoints (piecewise linear)")

@@ -358,21 +358,64 @@ def _check_temperatures(law, temperatures, allow: bool) -> None:
                          "--extrapolate to compute it anyway")
 
 
-def cmd_heal(args) -> int:
-    from plgafit.healing import PoreGeometry, TemperatureHistory, heal
+def _geometry(args):
+    """The pore of ``heal`` and ``fit-healing``: --a0 --b0 --H0, or --volume --aspect --H0."""
+    from plgafit.healing import PoreGeometry
 
-    law = _flow_law(args)
     if args.volume is not None:
         if args.aspect is None or args.H0 is None:
             raise UsageError("--volume needs --aspect (a0/b0) and --H0")
-        geometry = PoreGeometry.from_volume(_length(args.volume, "volume", 3),
-                                            _aspect(args.aspect), _length(args.H0, "H0"),
-                                            base=args.base)
-    elif None not in (args.a0, args.b0, args.H0):
-        geometry = PoreGeometry(_length(args.a0, "a0"), _length(args.b0, "b0"),
-                                _length(args.H0, "H0"), base=args.base)
+        return PoreGeometry.from_volume(_length(args.volume, "volume", 3),
+                                        _aspect(args.aspect), _length(args.H0, "H0"),
+                                        base=args.base)
+    if None not in (args.a0, args.b0, args.H0):
+        return PoreGeometry(_length(args.a0, "a0"), _length(args.b0, "b0"),
+                            _length(args.H0, "H0"), base=args.base)
+    raise UsageError("give the geometry: --a0 --b0 --H0, or --volume --aspect --H0")
+
+
+def cmd_fit_healing(args) -> int:
+    """γ/μ0 (and Q) from a CSV of observed healing times (issue 11 §2)."""
+    import numpy as np
+
+    from plgafit.fitting.healing import fit_healing
+    from plgafit.healing import FlowLaw, TemperatureHistory, heal
+    from plgafit.io.history import read_columns
+
+    geometry = _geometry(args)
+    cols = read_columns(args.path, {"temperature": "temperature", "time": "time",
+                                    "stderr": "time", "healed": None},
+                        required=("temperature", "time"),
+                        expected="temperature [°C],time [s],stderr [s],healed",
+                        what="a table of healing times")
+    fractions = cols.get("healed", np.full(cols["time"].shape, args.healed))
+    if not np.all((fractions > 0) & (fractions < 1)):
+        raise UsageError(f"{args.path}: every healed fraction must lie in (0, 1)")
+    # ξ_f of the geometry at each fraction: the time to f at a unit rate γ/μ = 1 m/s
+    unit = FlowLaw(gamma_over_eta=1.0)
+    wanted = sorted(set(fractions.tolist()))
+    res = heal(geometry, unit, TemperatureHistory.isothermal(300.0), fractions=wanted,
+               level=args.level)
+    xi = np.array([res.xi[wanted.index(f)] for f in fractions.tolist()])
+    fit = fit_healing(cols["temperature"], cols["time"], xi, sigma_t=cols.get("stderr"),
+                      Q=args.Q)
+    if args.json:
+        _write_json({"fit": fit.summary(), "level": res.level, "reason": res.reason,
+                     "geometry_m": {"a0": geometry.a0, "b0": geometry.b0, "H0": geometry.H0},
+                     "reduced_time_m": dict(zip(map(str, wanted), res.xi, strict=True))})
     else:
-        raise UsageError("give the geometry: --a0 --b0 --H0, or --volume --aspect --H0")
+        sys.stdout.write(f"healing level {res.level} ({res.reason}); reduced times "
+                         + ", ".join(f"xi({f:g}) = {x:.4g} m" for f, x in zip(wanted, res.xi,
+                                                                             strict=True))
+                         + "\n" + fit.report())
+    return 0 if fit.success else 1
+
+
+def cmd_heal(args) -> int:
+    from plgafit.healing import TemperatureHistory, heal
+
+    law = _flow_law(args)
+    geometry = _geometry(args)
     try:
         fractions = [float(x) for x in args.healed.split(",")]
     except ValueError:

@@ -1,0 +1,117 @@
+"""The inverse problem (issue 11 §2): γ/μ0 and Q from observed healing times.
+
+References: the exact law t = ξ μ0 e^(Q/RT)/γ for exact data, the paper's wet-film number
+(γ/η0 = 7.9e21 m/s at Q = 193 kJ/mol, §3.3) for the one-point procedure, and the truth of
+seeded synthetic data for the coverage of the stated uncertainties.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from plgafit.constants import ZERO_CELSIUS
+from plgafit.errors import FitError
+from plgafit.fitting.healing import fit_healing
+
+R = 8.314462618
+
+
+def _times(T, xi, g0, Q):
+    """t = ξ μ0 e^(Q/RT)/γ = ξ/(γ/μ0) e^(Q/RT), written out (paper Eq. 1 with PHYSICS.md §3)."""
+    return xi / g0 * np.exp(Q / (R * np.asarray(T)))
+
+
+def test_exact_times_give_the_law_back():
+    T = ZERO_CELSIUS + np.array([45.0, 50.0, 55.0, 60.0, 65.0])
+    t = _times(T, 1.5e-5, 7.9e21, 193e3)
+    fit = fit_healing(T, t, 1.5e-5)
+    # exact data through a centred, column-scaled QR fit: rounding of ln over ~50 units
+    assert fit.values["gamma_over_mu0"] == pytest.approx(7.9e21, rel=1e-9)
+    assert fit.values["Q"] == pytest.approx(193e3, rel=1e-11)
+    fixed = fit_healing(T, t, 1.5e-5, Q=193e3)
+    assert fixed.values["gamma_over_mu0"] == pytest.approx(7.9e21, rel=1e-11)
+
+
+def test_the_papers_one_point_wet_film_procedure(tmp_path, capsys):
+    # Fig. 5a pore: a0/b0 = 5/14, H0/b0 = 25/7. The time at 53 °C that γ/η0 = 7.9e21 m/s and
+    # Q = 193 kJ/mol predict (the table level: master curves of the nonlinear level, 1e-4 of
+    # it at this pore, benchmarks/RESULTS.md) is fitted back with Q held: 7.9e21 again, and
+    # no stderr, since one point has no scatter. The paper's ± 2.3e21 (29 %) is the spread of
+    # the observed times at 53 °C: stated as the time's stderr, it comes back as the stderr.
+    from plgafit.cli import main
+    from plgafit.healing import FlowLaw, PoreGeometry, TemperatureHistory, heal
+
+    pore = PoreGeometry(5e-6, 14e-6, 50e-6)
+    T = ZERO_CELSIUS + 53.0
+    res = heal(pore, FlowLaw.from_rate_prefactor(7.9e21, 193e3),
+               TemperatureHistory.isothermal(T), level="table")
+    t85 = res.t_s[0]
+    path = tmp_path / "wet.csv"
+    path.write_text(f"temperature [°C],time [s]\n53,{t85!r}\n", encoding="utf-8")
+    argv = ["fit-healing", str(path), "--a0", "5um", "--b0", "14um", "--H0", "50um", "--Q",
+            "193000", "--level", "table", "--json"]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)["fit"]
+    # the same level forward and back: the round trip is exact to rounding (one ξ85 both ways)
+    assert out["values"]["gamma_over_mu0"] == pytest.approx(7.9e21, rel=1e-9)
+    assert out["stderr"]["gamma_over_mu0"] is None and "no stderr (0 dof)" in out["flags"]
+    path.write_text(f"temperature [°C],time [s],stderr [s]\n53,{t85!r},{0.29 * t85!r}\n",
+                    encoding="utf-8")
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)["fit"]
+    # δ(γ/μ0)/(γ/μ0) = δt/t to first order: 0.29 × 7.9e21 = 2.3e21
+    assert out["stderr"]["gamma_over_mu0"] == pytest.approx(2.3e21, rel=0.01)
+
+
+def test_bad_observations_are_fit_errors():
+    T = ZERO_CELSIUS + np.array([50.0, 60.0])
+    with pytest.raises(FitError, match="time must be finite"):
+        fit_healing(T, [100.0, -1.0], 1e-5)
+    with pytest.raises(FitError, match="stderr of every time"):
+        fit_healing(T, [100.0, 50.0], 1e-5, sigma_t=[1.0, 0.0])
+    with pytest.raises(FitError, match="a single temperature"):
+        fit_healing(T[:1], [100.0], 1e-5)  # Q free needs two temperatures (V10)
+    with pytest.raises(FitError, match="positive energy"):
+        fit_healing(T, [100.0, 50.0], 1e-5, Q=-5.0)
+
+
+@pytest.mark.slow
+def test_stated_uncertainties_cover_the_truth_over_200_seeds():
+    # Issue 11 §2: synthetic healing data with 5 % noise on the times, the truth within
+    # 2 stderr in 90-99 % of seeds for both parameters. Each seed draws its own material
+    # (γ/μ0 over two decades, Q 150-250 kJ/mol), its own 3-7 temperatures in 37-70 °C and its
+    # own pore, so the check is not tied to one dataset. With the 5 % stated, the fit is
+    # weighted with absolute sigma: ± 2 stderr is a 95.4 % interval, and over 200 seeds the
+    # binomial spread of the hit rate is ± 1.5 %, well inside 90-99 %.
+    from plgafit.healing import FlowLaw, PoreGeometry, TemperatureHistory, heal
+
+    rng = np.random.default_rng(2026)
+    hits = {"gamma_over_mu0": 0, "Q": 0}  # measured: 192 and 192 of 200 (96 %)
+    xi_of = {}
+    for _ in range(200):  # 200 seeded datasets, one generator
+        g0 = 10 ** rng.uniform(20.5, 22.5)
+        Q = rng.uniform(150e3, 250e3)
+        n = int(rng.integers(3, 8))
+        T = ZERO_CELSIUS + np.sort(rng.uniform(37.0, 70.0, n))
+        aspect = float(rng.choice([0.36, 1.0, 3.0]))
+        if aspect not in xi_of:  # ξ85 of the pore from the integrator (linear level)
+            pore = PoreGeometry(2.5e-6 * aspect, 2.5e-6, 25e-6)
+            xi_of[aspect] = heal(pore, FlowLaw(gamma_over_eta=1.0),
+                                 TemperatureHistory.isothermal(300.0), level="linear").xi[0]
+        xi = xi_of[aspect]
+        t = _times(T, xi, g0, Q) * (1.0 + 0.05 * rng.standard_normal(n))
+        fit = fit_healing(T, t, xi, sigma_t=0.05 * _times(T, xi, g0, Q))
+        for name, truth in (("gamma_over_mu0", g0), ("Q", Q)):
+            if name == "gamma_over_mu0":
+                # the prefactor's stderr is that of its log times the value: judged in ln
+                err = abs(fit.values["ln_gamma_over_mu0"] - math.log(truth))
+                se = fit.stderr["ln_gamma_over_mu0"]
+            else:
+                err, se = abs(fit.values["Q"] - truth), fit.stderr["Q"]
+            hits[name] += err <= 2.0 * se
+    for name, h in hits.items():
+        assert 180 <= h <= 198, (name, h)
