@@ -108,3 +108,35 @@ def test_the_healing_figure_has_a_log_time_axis_and_names_the_datum():
     fig = P._healing_figure(entries)
     assert fig.axes[0].get_xscale() == "log"
     assert "far free surface" in fig.axes[0].get_title()
+
+
+def test_the_healing_figure_draws_each_band_where_its_time_is(tmp_path, capsys):
+    # heal --band --plot: every band of every time is a horizontal bar at the depth of its
+    # fraction, spanning exactly the band's ends (issue 11 §3)
+    import json
+
+    from plgafit.card import write_card
+    from plgafit.cli import main
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", PlgafitWarning)
+        card = characterize([EXAMPLE])[0]
+    path = tmp_path / "card.json"
+    write_card(card, path)
+    argv = ["heal", "--card", str(path), "--volume", "91.6um3", "--aspect", "0.357", "--H0",
+            "25um", "--temperature", "45,55", "--level", "linear", "--band", "68", "--band",
+            "95", "--json"]
+    assert main([*argv, "--plot", str(tmp_path / "h.png")]) == 0
+    out = json.loads(capsys.readouterr().out)
+    import plgafit.plotting as P
+
+    ax = P._healing_figure(out).axes[0]
+    bars = {(round(min(line.get_xdata()), 6), round(max(line.get_xdata()), 6))
+            for line in ax.get_lines() if len(line.get_xdata()) == 2
+            and line.get_ydata()[0] == line.get_ydata()[1]}
+    for e in out:
+        for b in ("68", "95"):
+            ends = (round(e["band"]["low_s"][b][0], 6), round(e["band"]["high_s"][b][0], 6))
+            assert ends in bars
+    assert "95 % bands" in ax.get_legend().get_title().get_text()
+    assert (tmp_path / "h.png").stat().st_size > 0

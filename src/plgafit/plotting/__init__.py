@@ -219,6 +219,23 @@ def healing_figure_png(entries: list[dict]) -> bytes:
     return figure_png(_healing_figure(entries))
 
 
+def _band_bars(ax, entry: dict, color) -> None:
+    """The bands of an entry's healing times (``heal --band``) as horizontal bars at the depth
+    of each healing fraction, the widest band thinnest; the median as a dot."""
+    band = entry.get("band")
+    if not band:
+        return
+    for j, h in enumerate(entry["healing"]):
+        y = 1.0 - h["fraction"]
+        med = band["median_s"][j]
+        for k, b in enumerate(sorted(band["bands_percent"], reverse=True)):
+            key = format(b, "g")
+            lo, hi = band["low_s"][key][j], band["high_s"][key][j]
+            ax.plot([lo, hi], [y, y], "-", color=color, lw=1.5 + 2.5 * k, alpha=0.6,
+                    solid_capstyle="butt")
+        ax.plot([med], [y], "o", color=color, ms=4)
+
+
 def _healing_figure(entries: list[dict]):
     """Depth ratio against time (log axis) for each history of a ``plgafit heal`` run.
 
@@ -237,7 +254,8 @@ def _healing_figure(entries: list[dict]):
         t = np.asarray(c["t_s"])
         keep = t > 0
         label = "history" if e["temperature_C"] is None else f"{e['temperature_C']:.1f} °C"
-        ax.plot(t[keep], np.asarray(c["depth_ratio"])[keep], "-", label=label)
+        (line,) = ax.plot(t[keep], np.asarray(c["depth_ratio"])[keep], "-", label=label)
+        _band_bars(ax, e, line.get_color())
     for h in entries[0]["healing"]:
         ax.axhline(1.0 - h["fraction"], color="0.6", lw=0.8, ls=":")
     ax.set_xscale("log")
@@ -245,8 +263,12 @@ def _healing_figure(entries: list[dict]):
     ax.set_ylabel("depth / b0 (on the axis)")
     ax.set_title(f"Pore healing, {entries[0]['level']} level\n"
                  f"depth from the {entries[0]['datum']}", fontsize="small")
-    ax.legend(fontsize="small", title="dotted: healing fractions asked",
-              title_fontsize="x-small")
+    bands = entries[0].get("band", {}).get("bands_percent", [])
+    title = "dotted: healing fractions asked"
+    if bands:
+        title += (f"\nbars: the {' and '.join(format(b, 'g') for b in bands)} % bands of each "
+                  "time\n(median marked), from the card's uncertainties")
+    ax.legend(fontsize="small", title=title, title_fontsize="x-small")
     if profiles:
         for e, p in profiles:
             r, z = np.asarray(p["r_m"]) * 1e6, np.asarray(p["z_m"]) * 1e6
