@@ -129,6 +129,10 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     sc.add_argument("--kind", action="append", metavar="[PATH=]KIND", help=_KIND_HELP)
     sc.add_argument("--hold-start", action="append", metavar="[PATH=]SECONDS",
                     help=_HOLD_HELP)
+    sc.add_argument("--annealed", action="append", metavar="HOURS@TEMP=DIR",
+                    help="an annealed state measured by the files under DIR, e.g. "
+                    "0.5h@65C=films/annealed-30min (time in h or min, temperature in C or K; "
+                    "repeatable)")
     sc.set_defaults(func="card")
     for verb, kinds in FIT_KINDS.items():
         what = " and ".join(k.replace("_", " ") for k in kinds)

@@ -118,10 +118,11 @@ def cmd_card(args) -> int:
     for path in (out, report_path):
         check_output(path)  # before any work: never over an input (BAD_INPUTS.md O4)
     prony_T = _celsius_to_K(args.prony_temperature, "--prony-temperature")
+    annealed = [_anneal(text) for text in args.annealed or ()]
     try:
         card, fits = characterize(args.paths, prony_temperature=prony_T,
                                   E_inf=args.E_inf, kinds=_kinds(args),
-                                  hold_starts=_hold_starts(args))
+                                  hold_starts=_hold_starts(args), annealed=annealed)
     except CardFitError as exc:
         # a failed fit still gives a report, never a partial card (BAD_INPUTS.md O3)
         write_all_atomic([(report_path, failure_report(exc.inputs, str(exc)).encode())])
@@ -136,6 +137,26 @@ def cmd_card(args) -> int:
         sys.stdout.write(report)
         sys.stdout.write(f"wrote {out} and {report_path}\n")
     return 0
+
+
+def _anneal(text: str):
+    """``0.5h@65C=DIR`` (also ``30min``, ``338.15K``) as a :class:`plgafit.pipeline.Anneal`."""
+    import re
+
+    from plgafit.pipeline import Anneal
+
+    m = re.fullmatch(r"\s*([0-9.]+)\s*(h|min)\s*@\s*(-?[0-9.]+)\s*(C|°C|K)\s*=(.+)", text)
+    if m is None:
+        raise UsageError(f"--annealed takes HOURS@TEMPERATURE=DIR such as 0.5h@65C=annealed/30min, "
+                         f"not {text!r}")
+    try:
+        amount, T = float(m.group(1)), float(m.group(3))
+    except ValueError:
+        raise UsageError(f"--annealed {text!r}: the time and the temperature must be "
+                         "numbers") from None
+    hours = amount / 60.0 if m.group(2) == "min" else amount
+    kelvin = T if m.group(4) == "K" else T + ZERO_CELSIUS
+    return Anneal(hours, kelvin, (m.group(5),))
 
 
 def _figures(args, fits) -> list[tuple]:

@@ -10,9 +10,11 @@ import logging
 import math
 import warnings
 from collections.abc import Iterable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from plgafit.card import quantity
 from plgafit.constants import ZERO_CELSIUS
 from plgafit.errors import (
     CardFitError,
@@ -20,6 +22,7 @@ from plgafit.errors import (
     FitError,
     PlgafitError,
     PlgafitWarning,
+    UsageError,
 )
 from plgafit.io import iter_data_files, load
 from plgafit.pipeline.report import card_report
@@ -35,9 +38,25 @@ from plgafit.pipeline.sections import (
 
 logger = logging.getLogger(__name__)
 
-__all__ = ["REFERENCE_PORE", "build_sections", "card_arrhenius", "card_report", "characterize",
-           "export_prony", "fragment", "inspect_paths", "load_all", "long_term_modulus_effect",
-           "per_path", "prony_at", "shear_viscosity_entry", "welch_dof"]
+__all__ = [
+    "ANNEALED_KINDS",
+    "REFERENCE_PORE",
+    "Anneal",
+    "annealed_state",
+    "build_sections",
+    "card_arrhenius",
+    "card_report",
+    "characterize",
+    "export_prony",
+    "fragment",
+    "inspect_paths",
+    "load_all",
+    "long_term_modulus_effect",
+    "per_path",
+    "prony_at",
+    "shear_viscosity_entry",
+    "welch_dof",
+]
 
 
 def inspect_paths(paths: Iterable[str | Path], *, kind: str | None = None,
@@ -93,9 +112,79 @@ def load_all(paths: Iterable[str | Path], *, kinds: dict[str, str] | None = None
     return groups
 
 
+@dataclass(frozen=True)
+class Anneal:
+    """An annealed material state to measure: ``hours`` at ``temperature`` (K), whose films'
+    measurements are the files found under ``paths`` (PHYSICS.md §4)."""
+
+    hours: float
+    temperature: float
+    paths: tuple[str | Path, ...]
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.hours) and 0.0 <= self.hours <= 1e4):
+            raise UsageError(f"an anneal lasts 0 to 10,000 h, not {self.hours!r} h")
+        if not (math.isfinite(self.temperature) and 50.0 <= self.temperature <= 1000.0):
+            raise UsageError(f"an anneal temperature must lie in 50-1000 K, not "
+                             f"{self.temperature!r} K")
+        if not self.paths:
+            raise UsageError("an annealed state needs the folder of its measurements")
+
+    def label(self) -> str:
+        """``0.5 h at 65 °C``, for messages."""
+        return f"{self.hours:g} h at {self.temperature - ZERO_CELSIUS:g} °C"
+
+
+#: The kinds an annealed state is measured by: η_m (relaxation), Tg (ramps), τ_s and E_s
+#: (sweeps) and γ (contact angles). TGA of an annealed film is left out (listed in its fits).
+ANNEALED_KINDS = ("stress_relaxation", "dma_temperature_sweep", "dma_frequency_sweep",
+                  "contact_angle")
+
+
+def annealed_state(anneal: Anneal, *, kinds: dict[str, str] | None = None,
+                   exclude: set[Path] = frozenset()) -> dict:
+    """The card entry of one annealed state: its inputs and the sections its files support.
+
+    Raises
+    ------
+    UsageError
+        When a file of the state is also an input of the card itself (``exclude``), or the
+        state's folders hold none of :data:`ANNEALED_KINDS`.
+    CardFitError
+        When a fit of the state fails (its message names the state).
+    """
+    groups = load_all(anneal.paths, kinds=kinds)
+    shared = sorted(str(m.meta.source.path) for ms in groups.values() for m in ms
+                    if Path(m.meta.source.path).resolve() in exclude)
+    if shared:
+        raise UsageError(f"{shared[0]} is an input of the card and of the annealed state "
+                         f"{anneal.label()}: give each state a folder of its own")
+    wanted = {k: v for k, v in groups.items() if k in ANNEALED_KINDS}
+    if not wanted:
+        raise UsageError(f"the annealed state {anneal.label()} has no relaxation, DMA or "
+                         f"contact-angle files under {', '.join(map(str, anneal.paths))}")
+    try:
+        sections, _ = build_sections(wanted)
+    except FitError as exc:
+        raise CardFitError(f"annealed state {anneal.label()}: {exc}", _inputs(groups)) from None
+    state: dict[str, Any] = {"hours": float(anneal.hours),
+                             "temperature": quantity(anneal.temperature, "K"),
+                             "inputs": _inputs(wanted)}
+    for key in ("viscoelastic", "thermal", "surface", "fits"):
+        if key in sections:
+            state[key] = sections[key]
+    left = sorted(str(m.meta.source.path) for k, ms in groups.items() if k not in wanted
+                  for m in ms)
+    if left:
+        state.setdefault("fits", {}).setdefault("skipped", {}).update(
+            {p: "not a measurement of an annealed state's properties" for p in left})
+    return state
+
+
 def characterize(paths: Iterable[str | Path], *, prony_temperature: float | None = None,
                  E_inf: float = 0.0, kinds: dict[str, str] | None = None,
-                 hold_starts: dict | None = None) -> tuple[dict, dict]:
+                 hold_starts: dict | None = None,
+                 annealed: Iterable[Anneal] = ()) -> tuple[dict, dict]:
     """Run every fitter on the files found and build the material card.
 
     Parameters
@@ -110,6 +199,9 @@ def characterize(paths: Iterable[str | Path], *, prony_temperature: float | None
         Kinds of files whose content does not tell it (:func:`load_all`).
     hold_starts
         TGA hold starts, s from the start of each run (:func:`build_sections`).
+    annealed
+        Annealed states (:class:`Anneal`), each measured by its own files: the card's
+        ``annealed`` list (:func:`annealed_state`), in the order of their hours.
 
     Returns
     -------
@@ -133,6 +225,11 @@ def characterize(paths: Iterable[str | Path], *, prony_temperature: float | None
     prony = prony_section(card, prony_temperature, E_inf)
     if prony is not None:
         card["prony"] = prony
+    own = {Path(e["path"]).resolve() for e in card["inputs"]}
+    states = [annealed_state(a, kinds=kinds, exclude=own)
+              for a in sorted(annealed, key=lambda a: (a.temperature, a.hours))]
+    if states:
+        card["annealed"] = states
     validate_card(card)
     return card, fits
 

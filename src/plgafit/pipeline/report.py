@@ -58,6 +58,32 @@ def failure_report(inputs: list[dict], reason: str) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _annealed_lines(states: list[dict]) -> list[str]:
+    """One line per annealed state: η_m's law, γ and the E'' peak Tg, with their stderr."""
+    if not states:
+        return []
+    lines = ["", "  annealed states (± the card's stderr):"]
+    for s in states:
+        head = f"    {s['hours']:g} h at {s['temperature']['value'] - ZERO_CELSIUS:g} °C:"
+        parts = []
+        eta = s.get("viscoelastic", {}).get("eta_m")
+        if eta:
+            Q = eta["Q"]
+            qse = f" ± {Q['stderr'] / 1e3:.3g}" if Q["stderr"] is not None else ""
+            parts.append(f"eta_m Q = {Q['value'] / 1e3:.4g}{qse} kJ/mol, prefactor "
+                         f"{eta['prefactor']['value']:.3g} Pa s")
+        g = s.get("surface", {}).get("gamma")
+        if g:
+            gse = f" ± {g['stderr'] * 1e3:.2g}" if g["stderr"] is not None else ""
+            parts.append(f"gamma {g['value'] * 1e3:.3g}{gse} mN/m")
+        tg = s.get("thermal", {}).get("Tg", {}).get("loss_modulus_peak")
+        if tg:
+            tse = f" ± {tg['stderr']:.2g}" if tg["stderr"] is not None else ""
+            parts.append(f"Tg (E'' peak) {tg['value'] - ZERO_CELSIUS:.4g}{tse} °C")
+        lines.append(f"{head} {'; '.join(parts) or 'no quantity fitted'}")
+    return lines
+
+
 def card_report(card: dict, fits: dict | None = None) -> str:
     """A human report of a card (and, when given, the fit reports behind it)."""
     from plgafit import __version__
@@ -105,6 +131,7 @@ def card_report(card: dict, fits: dict | None = None) -> str:
         for what, why in skipped.items():
             for reason in why if isinstance(why, list) else [why]:
                 lines.append(f"    {what}: {reason}")
+    lines += _annealed_lines(card.get("annealed", []))
     pr = card.get("prony")
     if pr:
         terms = ", ".join(f"E={t['E']['value']:.4g} Pa tau={t['tau']['value']:.4g} s"

@@ -93,6 +93,7 @@ def generate_dataset(
     protocol: Protocol | None = None,
     noise: NoiseModel | None = None,
     seed: int = DEFAULT_SEED,
+    kinds: tuple[str, ...] | None = None,
 ) -> list[FileRecord]:
     """Write the paper's dry-PLGA characterization dataset into ``outdir``.
 
@@ -111,6 +112,8 @@ def generate_dataset(
     seed : int
         Master seed. File k uses the independent stream ``default_rng([seed, k])``, so changing
         one part of the protocol does not change the noise of the other files.
+    kinds : tuple of str, optional
+        Write only the files of these measurement kinds (default: all).
 
     Returns
     -------
@@ -125,6 +128,8 @@ def generate_dataset(
     outdir.mkdir(parents=True, exist_ok=True)
     records = []
     for item in _plan(protocol):
+        if kinds is not None and item.kind not in kinds:
+            continue
         data = generate(
             item.kind,
             truth=truth,

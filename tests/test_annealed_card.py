@@ -1,0 +1,113 @@
+"""Annealed material states in the card (issue 11 §1.2): data/plga-annealed recovers Table 2.
+
+The truth is the paper's Table 2 (PHYSICS.md §4), from which the synthetic films were made
+(data/plga-annealed/README.md); γ at 0.5 and 1 h, which the paper does not give, is the
+README's.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import pytest
+
+from plgafit.constants import ZERO_CELSIUS
+from plgafit.errors import PlgafitWarning, UsageError
+from plgafit.pipeline import Anneal, characterize
+from plgafit.synth.annealed import TABLE_2, TG_DRY, state_truth
+from tests.conftest import EXAMPLE, ROOT
+
+ANNEALED = ROOT / "data" / "plga-annealed"
+T65 = ZERO_CELSIUS + 65.0
+
+
+@pytest.fixture(scope="module")
+def card():
+    states = [Anneal(h, T65, (ANNEALED / f"{h:g}h_65C",)) for h in (2.0, 0.5, 1.0)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", PlgafitWarning)
+        return characterize([EXAMPLE], annealed=states)[0]
+
+
+def _z(q, truth, log=False):
+    if log:
+        return (math.log(q["value"]) - math.log(truth)) / (q["stderr"] / q["value"])
+    return (q["value"] - truth) / q["stderr"]
+
+
+def test_every_state_recovers_table_2_within_its_stated_uncertainty(card):
+    states = card["annealed"]
+    assert [s["hours"] for s in states] == [0.5, 1.0, 2.0]  # sorted, whatever the order given
+    dry_peak = card["thermal"]["Tg"]["loss_modulus_peak"]["value"]
+    for s in states:
+        h = s["hours"]
+        Tg, eta_m0, Q = TABLE_2[h]
+        eta = s["viscoelastic"]["eta_m"]
+        # 12 checks of independent estimates: at 3 stderr each passes with 99.7 %, so all
+        # twelve with 97 %; the committed data are fixed, so the test is deterministic
+        assert abs(_z(eta["Q"], Q * 1e3)) <= 3.0, (h, "Q_m")
+        assert abs(_z(eta["prefactor"], eta_m0 * 1e6, log=True)) <= 3.0, (h, "eta_m0")
+        assert abs(_z(s["surface"]["gamma"], state_truth(h).gamma)) <= 3.0, (h, "gamma")
+        # Tg: the E'' peak moves by Table 2's shift (the synthetic SLS law is moved so at
+        # 35 °C); 0.3 K is the 0.25 K grid of the ramp plus that construction's 0.05 K
+        shift = s["thermal"]["Tg"]["loss_modulus_peak"]["value"] - dry_peak
+        assert shift == pytest.approx(Tg - TG_DRY, abs=0.3), h
+        assert s["temperature"] == {"value": T65, "unit": "K", "stderr": None}
+        assert {e["kind"] for e in s["inputs"]} == {"stress_relaxation", "dma_temperature_sweep",
+                                                    "contact_angle"}
+
+
+def test_the_cli_builds_the_states_and_refuses_bad_ones(tmp_path, capsys):
+    import json
+
+    from plgafit.cli import main
+
+    out = tmp_path / "card.json"
+    argv = ["card", str(EXAMPLE), "-o", str(out), "--annealed",
+            f"30min@65C={ANNEALED / '0.5h_65C'}", "--annealed", f"2h@338.15K={ANNEALED / '2h_65C'}"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", PlgafitWarning)
+        assert main(argv) == 0
+    capsys.readouterr()
+    states = json.loads(out.read_text(encoding="utf-8"))["annealed"]
+    assert [(s["hours"], s["temperature"]["value"]) for s in states] == [(0.5, T65), (2.0, T65)]
+    for bad in ("0.5@65C=x", "0.5h@65F=x", f"2h@65C={EXAMPLE}", f"-1h@65C={ANNEALED}"):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", PlgafitWarning)  # the dry card's own warnings
+            code = main(["card", str(EXAMPLE), "-o", str(tmp_path / "c2.json"), "--annealed",
+                         bad])
+        assert code == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "anneal" in err[0], (bad, err)
+
+
+def test_an_anneal_out_of_range_is_a_usage_error():
+    with pytest.raises(UsageError, match="0 to 10,000 h"):
+        Anneal(-1.0, T65, ("x",))
+    with pytest.raises(UsageError, match="50-1000 K"):
+        Anneal(1.0, 65.0 - 300.0, ("x",))
+
+
+def test_the_script_reproduces_the_shipped_annealed_data(tmp_path):
+    # as for data/plga-dry (tests/test_cli.py): the same text between the numbers, and the
+    # numbers to rel 1e-12 (an ulp of numpy's exp between builds, far below the 7e-5 noise)
+    import importlib.util
+    import re
+
+    import numpy as np
+
+    spec = importlib.util.spec_from_file_location("make_annealed_data",
+                                                  ROOT / "scripts" / "make_annealed_data.py")
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    assert script.main(["--outdir", str(tmp_path)]) == 0
+    number = re.compile(rb"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
+    shipped = sorted(p.relative_to(ANNEALED) for p in ANNEALED.rglob("*") if p.is_file())
+    assert shipped == sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*") if p.is_file())
+    for rel in shipped:
+        made, ours = (tmp_path / rel).read_bytes(), (ANNEALED / rel).read_bytes()
+        assert number.split(made) == number.split(ours), rel
+        np.testing.assert_allclose([float(x) for x in number.findall(made)],
+                                   [float(x) for x in number.findall(ours)], rtol=1e-12,
+                                   atol=0, err_msg=str(rel))
