@@ -25,6 +25,9 @@ HEALING_LEVELS = ("auto", "sphere", "linear", "nonlinear", "table")
 
 #: Depth datums of the bounded healing levels (:mod:`plgafit.healing`).
 DATUMS = ("initial", "wall")
+#: Annealing modes of ``plgafit heal --annealing`` (:mod:`plgafit.healing.annealing`): the card
+#: as measured, its last annealed state, or the properties following the solvent lost.
+ANNEALING_MODES = ("none", "full", "coupled")
 
 #: Film-substrate conditions of the healing levels.
 BASES = ("free-slip", "no-slip")

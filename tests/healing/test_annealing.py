@@ -6,6 +6,7 @@ scipy.integrate.quad of A(T(t)) for a ramp.
 
 from __future__ import annotations
 
+import itertools
 import math
 import warnings
 
@@ -95,3 +96,133 @@ def test_outside_the_fitted_holds_warns_and_bad_values_are_refused(kinetics):
         kin.state_of_anneal(-1.0, ZERO_CELSIUS + 65.0)
     with pytest.raises(UsageError, match="/solvent/C1"):
         SolventKinetics.from_card({"solvent": {}})
+
+
+# ---- annealed states and the coupled prediction (issue 11 §1.3-1.4) -------------------------
+
+ANNEALED = EXAMPLE.parent / "plga-annealed"
+
+
+@pytest.fixture(scope="module")
+def annealed_card():
+    from plgafit.pipeline import Anneal
+
+    states = [Anneal(h, ZERO_CELSIUS + 65.0, (ANNEALED / f"{h:g}h_65C",)) for h in (0.5, 1, 2)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", PlgafitWarning)
+        return characterize([EXAMPLE], annealed=states)[0]
+
+
+@pytest.fixture(scope="module")
+def material(annealed_card):
+    from plgafit.healing.annealing import AnnealedMaterial
+
+    return AnnealedMaterial.from_card(annealed_card)
+
+
+def _xi85(a0):
+    from plgafit.healing import FlowLaw, PoreGeometry, heal
+
+    pore = PoreGeometry(a0, a0 * 7 / 2.5, 25e-6 * a0 / 2.5e-6)  # the Fig. 9 shape, scaled
+    return heal(pore, FlowLaw(gamma_over_eta=1.0), TemperatureHistory.isothermal(300.0),
+                level="table").xi[0]
+
+
+def test_the_property_model_is_each_state_at_its_X_and_linear_between(material):
+    T = ZERO_CELSIUS + np.array([40.0, 52.0, 65.0])
+    for X, law in zip(material.X, material.laws, strict=True):
+        expected = math.log(law.gamma) - law.ln_viscosity(T)
+        np.testing.assert_allclose(material.ln_rate(T, X), expected, rtol=1e-13)
+    a, b = material.laws[0], material.laws[1]
+    mid = 0.5 * (material.X[0] + material.X[1])
+    ln_mu = 0.5 * (a.ln_viscosity(T) + b.ln_viscosity(T))
+    np.testing.assert_allclose(material.ln_rate(T, mid),
+                               math.log(0.5 * (a.gamma + b.gamma)) - ln_mu, rtol=1e-13)
+    # beyond the last state the film is held there
+    np.testing.assert_allclose(material.ln_rate(T, 1.0), material.ln_rate(T, material.X[-1]))
+
+
+def test_the_coupled_time_solves_the_integral_it_states(material):
+    from scipy.integrate import quad
+    from scipy.optimize import brentq
+
+    T = ZERO_CELSIUS + 55.0
+    A = float(material.kinetics.rate(T))
+    xi = _xi85(2.5e-6)
+
+    # the kinks of the integrand: where X(t) = 1 − e^(−A t) (a hold, Eq. 14) passes a state
+    kinks = [-math.log1p(-X) / A for X in material.X[1:]]
+
+    def xi_of(t):  # adaptive quadrature, told where the kinks are
+        f = lambda s: math.exp(float(material.ln_rate(T, -math.expm1(-A * s))))  # noqa: E731
+        inside = [k for k in kinks if k < t]
+        return quad(f, 0.0, t, epsabs=0.0, epsrel=1e-12, limit=400, points=inside or None)[0]
+
+    t_ref = brentq(lambda t: xi_of(t) - xi, 1.0, 1e7, xtol=1e-9, rtol=1e-12)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ExtrapolationWarning)
+        t = material.time_at(TemperatureHistory.isothermal(T), xi)[0]
+    # 8-point Gauss-Legendre on smooth pieces at most 5 % wide, against quad at 1e-12: the
+    # two agree to far below 1e-9
+    assert t == pytest.approx(t_ref, rel=1e-9)
+
+
+def test_coupled_times_lie_between_the_extremes_and_move_with_temperature(material):
+    # PHYSICS.md §4: solvent escape (55 kJ/mol) is less activated than flow, so at low T the
+    # film anneals long before it heals (the coupled time is the annealed one), and the higher
+    # T, the more of the healing happens before the solvent has gone.
+    xi = _xi85(2.5e-6)
+    position = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ExtrapolationWarning)
+        for Tc in (40.0, 45.0, 50.0, 55.0, 60.0, 65.0):
+            T = ZERO_CELSIUS + Tc
+            t_none = xi / float(material.law("none").rate(T))
+            t_full = xi / float(material.law("full").rate(T))
+            t = material.time_at(TemperatureHistory.isothermal(T), xi)[0]
+            assert min(t_none, t_full) < t < max(t_none, t_full), Tc
+            position.append(math.log(t / t_none) / math.log(t_full / t_none))
+    assert all(b < a for a, b in itertools.pairwise(position))
+    # at 40 °C the solvent is gone (X > 0.999) within 11 h of a 81 h heal: the coupled time
+    # is the annealed one to the share of ξ gathered in those first hours, under 1 %
+    assert position[0] > 0.98
+
+
+def test_a_pore_that_heals_before_the_solvent_leaves_keeps_the_unannealed_time(material):
+    # At 65 °C the solvent leaves in 1/A ≈ 18 min. A Fig. 9 pore heals in 9 min, so it anneals
+    # on the way (coupled 46 min, between 9 and 69 min); a pore 1000 times smaller heals in
+    # half a second, when X ≈ 5e-4, and keeps the unannealed time: ln t moves by
+    # X/X_1 × ln(μ_1/μ_0) ≈ 6e-4 × 2.6, so 0.5 % is the bound.
+    T = ZERO_CELSIUS + 65.0
+    xi = _xi85(2.5e-9)
+    t_none = xi / float(material.law("none").rate(T))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ExtrapolationWarning)
+        t = material.time_at(TemperatureHistory.isothermal(T), xi)[0]
+    assert t == pytest.approx(t_none, rel=5e-3)
+
+
+def test_heal_annealing_modes_on_the_command_line(annealed_card, tmp_path, capsys):
+    import json
+
+    from plgafit.card import write_card
+    from plgafit.cli import main
+
+    path = tmp_path / "card.json"
+    write_card(annealed_card, path)
+    argv = ["heal", "--card", str(path), "--volume", "91.6um3", "--aspect", "0.357", "--H0",
+            "25um", "--temperature", "50", "--level", "table", "--json"]
+    times = {}
+    for mode in (None, "none", "full", "coupled"):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ExtrapolationWarning)
+            assert main(argv + ([] if mode is None else ["--annealing", mode])) == 0
+        entry = json.loads(capsys.readouterr().out)[0]
+        assert entry["annealing"]["mode"] == (mode or "coupled")  # coupled by default
+        times[mode] = entry["healing"][0]["t_s"]
+    assert times[None] == times["coupled"]
+    assert times["none"] < times["coupled"] < times["full"]
+    plain = tmp_path / "plain.json"
+    write_card({k: v for k, v in annealed_card.items() if k != "annealed"}, plain)
+    assert main(["heal", "--card", str(plain), *argv[3:], "--annealing", "full"]) == 2
+    assert "holds no annealed states" in capsys.readouterr().err

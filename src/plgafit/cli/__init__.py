@@ -13,6 +13,7 @@ from collections.abc import Sequence
 
 from plgafit import __version__
 from plgafit.errors import PlgafitError, UsageError
+from plgafit.vocabulary import ANNEALING_MODES as ANNEALING
 from plgafit.vocabulary import (
     BASES,
     DATUMS,
@@ -194,6 +195,10 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     sh.add_argument("--extrapolate", action="store_true",
                     help="compute temperatures outside the material's plausible range (its "
                     "fitted range widened by 20 K)")
+    sh.add_argument("--annealing", choices=ANNEALING, default=None,
+                    help="with a card that holds annealed states: the card as measured "
+                    "(none), the last state (full), or the properties following the solvent "
+                    "lost along the history (coupled, the default for such a card)")
     sh.add_argument("--level", default="auto", choices=HEALING_LEVELS)
     sh.add_argument("--datum", default="initial", choices=DATUMS,
                     help="depth measured from the initial free surface (default, the closest "

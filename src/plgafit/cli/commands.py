@@ -436,6 +436,9 @@ def cmd_heal(args) -> int:
     from plgafit.healing import TemperatureHistory, heal
 
     law = _flow_law(args)
+    mode, annealed = _annealing(args)
+    if mode == "full":
+        law = annealed.law("full")
     geometry = _geometry(args)
     try:
         fractions = [float(x) for x in args.healed.split(",")]
@@ -470,6 +473,8 @@ def cmd_heal(args) -> int:
         results.append(res)
         celsius = None if T is None else round(T - ZERO_CELSIUS, 6)
         entry = {"temperature_C": celsius, **res.summary()}
+        if annealed is not None:
+            _apply_annealing(entry, mode, annealed, law, history, res)
         if T is not None and law.viscosity is not None:
             import math
 
@@ -495,6 +500,52 @@ def cmd_heal(args) -> int:
 
         write_bytes_atomic(args.plot, figure)
     return 0
+
+
+def _annealing(args):
+    """The ``--annealing`` mode and the card's :class:`AnnealedMaterial` (None for a card
+    without annealed states, or no card): default ``coupled`` when the card has states."""
+    if not args.card:
+        if args.annealing not in (None, "none"):
+            raise UsageError("--annealing full or coupled needs a --card with annealed states")
+        return "none", None
+    from plgafit.card import load_card
+    from plgafit.healing.annealing import AnnealedMaterial
+
+    card = load_card(args.card)
+    if not card.get("annealed"):
+        if args.annealing not in (None, "none"):
+            raise UsageError(f"--annealing {args.annealing}: the card {args.card} holds no "
+                             "annealed states (plgafit card --annealed)")
+        return "none", None
+    mode = args.annealing or "coupled"
+    if args.band and mode != "none":
+        raise UsageError("--band is for the card as measured (--annealing none); bands of "
+                         "annealed states are not available yet")
+    return mode, AnnealedMaterial.from_card(card)
+
+
+def _apply_annealing(entry: dict, mode: str, annealed, law, history, res) -> None:
+    """Record the mode; for ``coupled``, replace the times and the curve by the coupled
+    prediction (the same reduced times, reached along X(t))."""
+    entry["annealing"] = {"mode": mode, "states": list(annealed.labels),
+                          "solvent_state_X": list(annealed.X),
+                          "notes": annealed.check(history)}
+    if mode != "coupled":
+        return
+    import numpy as np
+
+    times = annealed.time_at(history, np.asarray(res.xi))
+    for h, t in zip(entry["healing"], times, strict=True):
+        h["t_s"] = float(t)
+    curve_t = np.asarray(entry["curve"]["t_s"])
+    xi = history.xi(law, curve_t[curve_t > 0])
+    coupled = np.zeros_like(curve_t)
+    coupled[curve_t > 0] = annealed.time_at(history, xi)
+    entry["curve"]["t_s"] = coupled.tolist()
+    entry["material"] = dict(entry["material"], definition=(
+        "gamma(X) and mu(T, X) interpolated linearly in X between the card's states, X(t) the "
+        "solvent lost along the history (Eq. 14)"))
 
 
 def _add_bands(args, runs, results, out) -> None:
@@ -539,6 +590,8 @@ def _heal_table(geometry, fractions, out) -> str:
              f"{geometry.H0 * 1e6:.4g} um, {geometry.base} base",
              f"level {first['level']} ({first['reason']})",
              f"depth datum: {first['datum']}",
+             *([f"annealing: {first['annealing']['mode']} (states: "
+                f"{', '.join(first['annealing']['states'])})"] if "annealing" in first else []),
              f"viscosity: {material.get('definition', material.get('viscosity'))}",
              "  T [°C]  " + "  ".join(f"{'t(' + format(f, 'g') + ')':>22}" for f in fractions)]
     for e in out:

@@ -15,6 +15,7 @@ is the state X = 1 − exp(−A(T_a) h).
 
 from __future__ import annotations
 
+import itertools
 import math
 import warnings
 from dataclasses import dataclass
@@ -24,10 +25,11 @@ import numpy as np
 from plgafit.card import arrhenius_parameters
 from plgafit.constants import ZERO_CELSIUS
 from plgafit.errors import ExtrapolationWarning, HealingError, UsageError
-from plgafit.healing.history import LN_VISCOSITY_MAX, TemperatureHistory
+from plgafit.healing.history import LN_VISCOSITY_MAX, FlowLaw, TemperatureHistory
 from plgafit.models.arrhenius import ln_tau
+from plgafit.vocabulary import ANNEALING_MODES
 
-__all__ = ["SolventKinetics"]
+__all__ = ["ANNEALING_MODES", "AnnealedMaterial", "SolventKinetics"]
 
 
 @dataclass(frozen=True)
@@ -113,3 +115,145 @@ class SolventKinetics:
             raise UsageError(f"an anneal lasts a finite time >= 0 h, not {hours!r}")
         self.check_range(T)
         return float(-math.expm1(-float(self.rate(T)) * 3600.0 * hours))
+
+
+# Gauss-Legendre nodes for the coupled quadrature (see AnnealedMaterial.xi)
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
+#: Longest healing time the coupled integration follows, s (about 300 years).
+_T_MAX = 1e10
+
+
+@dataclass(frozen=True)
+class AnnealedMaterial:
+    """γ and μ(T) as functions of the solvent state X (issue 11 §1.3; PHYSICS.md §4).
+
+    The states are the card itself (X = 0) and each of its ``annealed`` entries at
+    X_k = 1 − exp(−A(T_a) h_k), the solvent its anneal of h_k hours at T_a removed by the
+    card's own Eq. 14 kinetics. Between two states, ln μ(T) and γ are interpolated linearly in
+    X; beyond the last state they are held at it (a film cannot be more annealed than its
+    solvent allows, and nothing was measured there). Below the Tg of a state its Arrhenius
+    laws, fitted above Tg, are extrapolated (:meth:`check`).
+    """
+
+    kinetics: SolventKinetics
+    X: tuple[float, ...]
+    laws: tuple[FlowLaw, ...]
+    labels: tuple[str, ...]
+    Tg: tuple[float | None, ...]
+
+    @classmethod
+    def from_card(cls, card: dict) -> AnnealedMaterial:
+        """The card's states, ordered by X.
+
+        Raises
+        ------
+        UsageError
+            Without ``annealed`` states, without the solvent kinetics that map hours to X, or
+            with two states at the same X.
+        """
+        states = card.get("annealed") or []
+        if not states:
+            raise UsageError("the card holds no annealed states (plgafit card --annealed)")
+        kinetics = SolventKinetics.from_card(card)
+        rows = [(0.0, FlowLaw.from_card(card), "unannealed", _tg(card))]
+        for s in states:
+            where = f"{s['hours']:g} h at {s['temperature']['value'] - ZERO_CELSIUS:g} °C"
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", ExtrapolationWarning)  # the anneal T
+                X = kinetics.state_of_anneal(s["hours"], s["temperature"]["value"])
+            law = FlowLaw.from_card({"surface": s.get("surface", {}),
+                                     "viscoelastic": s.get("viscoelastic", {})})
+            rows.append((X, law, where, _tg(s)))
+        rows.sort(key=lambda r: r[0])
+        Xs = [r[0] for r in rows]
+        if any(b - a <= 1e-9 for a, b in itertools.pairwise(Xs)):
+            raise UsageError("two states of the card have the same solvent state X: "
+                             "their anneals removed the same solvent")
+        return cls(kinetics, tuple(Xs), tuple(r[1] for r in rows), tuple(r[2] for r in rows),
+                   tuple(r[3] for r in rows))
+
+    def law(self, mode: str) -> FlowLaw:
+        """The fixed flow law of ``mode`` ``"none"`` (the card) or ``"full"`` (the last state)."""
+        if mode not in ("none", "full"):
+            raise UsageError(f"a fixed law is 'none' or 'full', not {mode!r}")
+        return self.laws[0] if mode == "none" else self.laws[-1]
+
+    def ln_rate(self, T, X) -> np.ndarray:
+        """ln(γ(X)/μ(T, X)), γ/μ in m/s: ln μ and γ linear in X between the states."""
+        T, X = np.broadcast_arrays(np.asarray(T, dtype=float), np.asarray(X, dtype=float))
+        shape, T, X = T.shape, T.ravel(), np.clip(X.ravel(), self.X[0], self.X[-1])
+        states = np.asarray(self.X)
+        k = np.clip(np.searchsorted(states, X, side="right") - 1, 0, states.size - 2)
+        w = (X - states[k]) / (states[k + 1] - states[k])
+        ln_mu = np.stack([law.ln_viscosity(T) for law in self.laws])   # (states, points)
+        gamma = np.array([law.gamma for law in self.laws])
+        cols = np.arange(T.size)
+        ln = ln_mu[k, cols] + (ln_mu[k + 1, cols] - ln_mu[k, cols]) * w
+        g = gamma[k] + (gamma[k + 1] - gamma[k]) * w
+        return (np.log(g) - ln).reshape(shape)
+
+    def check(self, history: TemperatureHistory) -> list[str]:
+        """Where the coupled prediction is not trustworthy along ``history``, in words."""
+        notes = []
+        Tmin = min(history.temperatures)
+        below = [f"{lab} (Tg {tg - ZERO_CELSIUS:.1f} °C)" for lab, tg in
+                 zip(self.labels, self.Tg, strict=True) if tg is not None and Tmin < tg]
+        if below:
+            notes.append(f"the history reaches {Tmin - ZERO_CELSIUS:.1f} °C, below the Tg of "
+                         f"{', '.join(below)}: those states' laws are extrapolated below Tg")
+        return notes
+
+    def _segment(self, history, a: float, b: float) -> float:
+        """∫_a^b γ/μ dt along the coupled state, 8-point Gauss-Legendre."""
+        half = 0.5 * (b - a)
+        t = 0.5 * (a + b) + half * _GL_X
+        X = self.kinetics.lost(history, t)
+        return float(half * np.dot(np.exp(self.ln_rate(history.temperature(t), X)), _GL_W))
+
+    def time_at(self, history: TemperatureHistory, xi_target) -> np.ndarray:
+        """Times (s) at which ξ(t) = ∫ γ(X)/μ(T, X) dt reaches each target (m), with X(t) the
+        solvent state along ``history`` (Eq. 14 kinetics): the coupled prediction (§1.4).
+
+        ξ is integrated over geometric time intervals (ratio 1.05 from 1e-3 s, finer than the
+        rate changes), cut at every kink of the integrand: the history's breakpoints and the
+        times X(t) passes a state (where the interpolation in X turns). Each piece is smooth and
+        integrated by 8-point Gauss-Legendre; a target is found inside its piece by Brent's
+        method.
+        """
+        from scipy.optimize import brentq
+
+        targets = np.atleast_1d(np.asarray(xi_target, dtype=float))
+        if not np.all(np.isfinite(targets) & (targets > 0)):
+            raise UsageError("reduced times must be finite and > 0")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ExtrapolationWarning)
+            passes = history.time_at(self.kinetics, -np.log1p(-np.asarray(self.X[1:])))
+            kinks = sorted({float(t) for t in (*passes, *history.times) if t > 0})
+            t0 = min([1e-3, *kinks])
+            edges, cum = [0.0, t0], [0.0, self._segment(history, 0.0, t0)]
+            order = np.argsort(targets)
+            out = np.empty_like(targets)
+            j = 0
+            while j < order.size:
+                x = targets[order[j]]
+                while cum[-1] < x:
+                    if edges[-1] > _T_MAX:
+                        raise HealingError(f"the coupled prediction does not reach "
+                                           f"ξ = {x:.3g} m within {_T_MAX:.0e} s")
+                    a = edges[-1]
+                    b = next((k for k in kinks if a < k < a * 1.05), a * 1.05)
+                    edges.append(b)
+                    cum.append(cum[-1] + self._segment(history, a, b))
+                k = int(np.searchsorted(cum, x)) - 1
+                a, base = edges[k], cum[k]
+                out[order[j]] = brentq(lambda s, a=a, base=base, x=x:
+                                       base + self._segment(history, a, s) - x,
+                                       a, edges[k + 1], xtol=1e-12, rtol=1e-13)
+                j += 1
+        return out
+
+
+def _tg(section: dict) -> float | None:
+    """The E'' peak Tg (K) of a card or state, if measured."""
+    q = section.get("thermal", {}).get("Tg", {}).get("loss_modulus_peak")
+    return None if q is None else q["value"]
