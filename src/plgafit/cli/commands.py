@@ -347,14 +347,13 @@ class _ProgressBar:
             sys.stderr.flush()
 
 
-def _flow_law(args):
-    """The material of ``plgafit heal``: a card, or the shear-viscosity options."""
+def _flow_law(args, card: dict | None):
+    """The material of ``plgafit heal``: the card read from ``--card``, or the
+    shear-viscosity options."""
     from plgafit.healing import FlowLaw
 
-    if args.card:
-        from plgafit.card import load_card
-
-        return FlowLaw.from_card(load_card(args.card))
+    if card is not None:
+        return FlowLaw.from_card(card)
     if args.gamma_over_eta is not None:
         return (FlowLaw.from_rate_prefactor(args.gamma_over_eta, args.Q) if args.Q is not None
                 else FlowLaw(gamma_over_eta=args.gamma_over_eta))
@@ -435,8 +434,13 @@ def cmd_fit_healing(args) -> int:
 def cmd_heal(args) -> int:
     from plgafit.healing import TemperatureHistory, heal
 
-    law = _flow_law(args)
-    mode, annealed = _annealing(args)
+    card = None
+    if args.card:
+        from plgafit.card import load_card
+
+        card = load_card(args.card)
+    law = _flow_law(args, card)
+    mode, annealed = _annealing(args, card)
     if mode == "full":
         law = annealed.law("full")
     geometry = _geometry(args)
@@ -484,7 +488,7 @@ def cmd_heal(args) -> int:
     if bar is not None:
         bar.close()
     if args.band:
-        _add_bands(args, runs, results, out)
+        _add_bands(args, card, runs, results, out)
     if args.plot:
         from plgafit.atomic import check_output
         from plgafit.plotting import healing_figure_png
@@ -502,17 +506,15 @@ def cmd_heal(args) -> int:
     return 0
 
 
-def _annealing(args):
+def _annealing(args, card: dict | None):
     """The ``--annealing`` mode and the card's :class:`AnnealedMaterial` (None for a card
     without annealed states, or no card): default ``coupled`` when the card has states."""
-    if not args.card:
+    if card is None:
         if args.annealing not in (None, "none"):
             raise UsageError("--annealing full or coupled needs a --card with annealed states")
         return "none", None
-    from plgafit.card import load_card
     from plgafit.healing.annealing import AnnealedMaterial
 
-    card = load_card(args.card)
     if not card.get("annealed"):
         if args.annealing not in (None, "none"):
             raise UsageError(f"--annealing {args.annealing}: the card {args.card} holds no "
@@ -535,29 +537,29 @@ def _apply_annealing(entry: dict, mode: str, annealed, law, history, res) -> Non
         return
     import numpy as np
 
-    times = annealed.time_at(history, np.asarray(res.xi))
-    for h, t in zip(entry["healing"], times, strict=True):
-        h["t_s"] = float(t)
     curve_t = np.asarray(entry["curve"]["t_s"])
-    xi = history.xi(law, curve_t[curve_t > 0])
+    on = curve_t > 0
+    xi = np.concatenate([np.asarray(res.xi), history.xi(law, curve_t[on])])
+    times = annealed.time_at(history, xi)  # one integration for the fractions and the curve
+    for h, t in zip(entry["healing"], times[:len(res.xi)], strict=True):
+        h["t_s"] = float(t)
     coupled = np.zeros_like(curve_t)
-    coupled[curve_t > 0] = annealed.time_at(history, xi)
+    coupled[on] = times[len(res.xi):]
     entry["curve"]["t_s"] = coupled.tolist()
     entry["material"] = dict(entry["material"], definition=(
         "gamma(X) and mu(T, X) interpolated linearly in X between the card's states, X(t) the "
         "solvent lost along the history (Eq. 14)"))
 
 
-def _add_bands(args, runs, results, out) -> None:
+def _add_bands(args, card: dict | None, runs, results, out) -> None:
     """Each isothermal entry's ``band``: median and bands of its healing times (issue 11 §3).
 
     t = ξ μ(T)/γ: the reduced times ξ of the run and the card's correlated uncertainties
     (:func:`plgafit.healing.bands.healing_time_bands`).
     """
-    from plgafit.card import load_card
     from plgafit.healing.bands import healing_time_bands
 
-    if not args.card:
+    if card is None:
         raise UsageError("--band needs --card: the bands come from the card's uncertainties")
     if any(T is None for T, _ in runs):
         raise UsageError("--band is for isothermal runs (--temperature); a band along a "
@@ -565,7 +567,6 @@ def _add_bands(args, runs, results, out) -> None:
     if args.level == "viscoelastic" or any(e["level"] == "viscoelastic" for e in out):
         raise UsageError("--band rescales the reduced time of a viscous level; the "
                          "viscoelastic level is not a reduced-time solution")
-    card = load_card(args.card)
     for (T, _), res, entry in zip(runs, results, out, strict=True):
         # the same seed for every temperature: the bands of one run come from the same draws
         band = healing_time_bands(card, res.xi, [T], method=args.band_method, n=args.draws,
