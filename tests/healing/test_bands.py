@@ -191,3 +191,15 @@ def test_heal_band_on_the_command_line(card, tmp_path, capsys):
         assert main([*args, "--band", "95"]) == 2
         err = capsys.readouterr().err
         assert len(err.strip().splitlines()) == 1 and "--band" in err
+
+
+def test_an_exactly_known_quantity_gives_a_band_from_the_others(card):
+    # exact data give a stderr of 0 (BAD_INPUTS.md N8): that block is singular (Cholesky
+    # refused it, a traceback); it now draws nothing, and the band comes from the other blocks
+    c = copy.deepcopy(card)
+    c["surface"]["gamma"]["stderr"] = 0.0
+    mc = healing_time_bands(c, [1.0], T_LAB, n=200_000, seed=5, bands=[68.0])
+    mu = MaterialUncertainty.from_card(c)
+    assert mu.cov[0, 0] == 0.0
+    w = np.log(np.array(mc["high_s"]["68"]) / np.array(mc["low_s"]["68"]))[:, 0]
+    assert np.all(np.isfinite(w)) and np.all(w > 0)

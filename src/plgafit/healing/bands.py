@@ -179,7 +179,10 @@ class MaterialUncertainty:
         out = np.tile(self.mean, (n, 1))
         for idx, dof in self.blocks:
             idx = list(idx)
-            L = np.linalg.cholesky(self.cov[np.ix_(idx, idx)])
+            # a square root of the block by eigendecomposition: a stderr of 0 (exact data)
+            # makes the block singular, which Cholesky refuses
+            w, V = np.linalg.eigh(self.cov[np.ix_(idx, idx)])
+            L = V * np.sqrt(np.clip(w, 0.0, None))
             z = rng.standard_normal((n, len(idx))) @ L.T
             if dof is not None and math.isfinite(dof):
                 z /= np.sqrt(rng.chisquare(dof, n) / dof)[:, None]
