@@ -115,3 +115,31 @@ def test_stated_uncertainties_cover_the_truth_over_200_seeds():
             hits[name] += err <= 2.0 * se
     for name, h in hits.items():
         assert 180 <= h <= 198, (name, h)
+
+
+def test_the_fit_healing_figure_shows_the_law_and_its_band(tmp_path, capsys):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from plgafit.cli import main
+    from plgafit.plotting import plot_healing_fit
+
+    T = ZERO_CELSIUS + np.array([45.0, 50.0, 55.0, 60.0, 65.0])
+    t = _times(T, 1.5e-5, 7.9e21, 193e3) * np.array([1.03, 0.98, 1.01, 0.97, 1.02])
+    fit = fit_healing(T, t, 1.5e-5, sigma_t=0.05 * t)
+    ax = plot_healing_fit(fit).axes[0]
+    law = max(ax.get_lines(), key=lambda ln: len(ln.get_xdata()))
+    x, y = law.get_xdata(), law.get_ydata()
+    # the drawn law is ln(γ/μ0) − Q/(RT) with the fitted values, written out here
+    expected = fit.values["ln_gamma_over_mu0"] - fit.values["Q"] / (R * 1e3 / x)
+    np.testing.assert_allclose(y, expected, rtol=1e-9)
+    assert len(ax.collections) >= 2  # the error bars and the ± 2 stderr band
+    csv = tmp_path / "t.csv"
+    csv.write_text("temperature [°C],time [s]\n" + "".join(
+        f"{Tk - ZERO_CELSIUS:g},{float(tk)!r}\n" for Tk, tk in zip(T, t, strict=True)),
+        encoding="utf-8")
+    png = tmp_path / "fit.png"
+    assert main(["fit-healing", str(csv), "--a0", "5um", "--b0", "14um", "--H0", "50um",
+                 "--level", "table", "--plot", str(png)]) == 0
+    capsys.readouterr()
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

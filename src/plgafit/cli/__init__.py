@@ -161,6 +161,9 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
                     help="healed fraction of rows without a 'healed' column (default 0.85)")
     fh.add_argument("--level", default="auto", choices=HEALING_LEVELS)
     fh.add_argument("--json", action="store_true", help="print the fit as JSON")
+    fh.add_argument("--plot", metavar="FILE",
+                    help="write the data, the fitted law and its band on an Arrhenius axis "
+                    "(PNG)")
     fh.set_defaults(func="fit_healing")
     sv = _command(sub, only, "validate-card", help="check a material card against its schema")
     sv.add_argument("card", metavar="CARD")

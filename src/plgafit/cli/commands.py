@@ -403,6 +403,10 @@ def cmd_fit_healing(args) -> int:
     from plgafit.io.history import read_columns
 
     geometry = _geometry(args)
+    if args.plot:
+        from plgafit.atomic import check_output
+
+        check_output(args.plot)  # before any work: never over an input
     cols = read_columns(args.path, {"temperature": "temperature", "time": "time",
                                     "stderr": "time", "healed": None},
                         required=("temperature", "time"),
@@ -428,6 +432,11 @@ def cmd_fit_healing(args) -> int:
                          + ", ".join(f"xi({f:g}) = {x:.4g} m" for f, x in zip(wanted, res.xi,
                                                                              strict=True))
                          + "\n" + fit.report())
+    if args.plot:
+        from plgafit.atomic import write_bytes_atomic
+        from plgafit.plotting import figure_png, plot_healing_fit
+
+        write_bytes_atomic(args.plot, figure_png(plot_healing_fit(fit)))
     return 0 if fit.success else 1
 
 

@@ -81,6 +81,9 @@ def fit_healing(T, t, xi, *, sigma_t=None, Q: float | None = None,
     rates = xi / t
     points = [{"T": float(a), "t_s": float(b), "xi_m": float(c), "rate_m_per_s": float(d)}
               for a, b, c, d in zip(T, t, xi, rates, strict=True)]
+    if sigma_ln is not None:
+        for p, s in zip(points, sigma_ln, strict=True):
+            p["sigma_ln"] = float(s)
     if Q is None:
         return _free(T, rates, sigma_ln, T_ref, points)
     return _fixed(T, rates, sigma_ln, float(Q), points)

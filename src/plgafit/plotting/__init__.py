@@ -65,6 +65,52 @@ def plot_arrhenius(fit, *, title: str | None = None):
     return fig
 
 
+def plot_healing_fit(fit):
+    """The inverse fit of healing times (:func:`plgafit.fitting.healing.fit_healing`): the
+    healing rate ξ/t = γ/μ(T) against 1000/T, each observation with its stated σ, the fitted
+    law and its ± 2 stderr band (first-order, with the fit's covariance); residuals below."""
+    from plgafit.models.arrhenius import ln_tau_from_prefactor, ln_tau_jacobian
+
+    pts = fit.details["points"]
+    T = np.array([p["T"] for p in pts])
+    ln_y = np.log([p["rate_m_per_s"] for p in pts])
+    v, Q = fit.values, fit.values["Q"]
+    fig, ax, rax = _figure()
+    x = 1e3 / T
+    xs = np.linspace(x.min() - 0.02, x.max() + 0.02, 200)
+    Ts = 1e3 / xs
+    if fit.details["Q"] == "fitted":
+        line = ln_tau(Ts, -Q, v["ln_gamma_over_mu_at_T_ref"], v["T_ref"])
+        at = ln_tau(T, -Q, v["ln_gamma_over_mu_at_T_ref"], v["T_ref"])
+        J = ln_tau_jacobian(Ts, v["T_ref"], sign=-1)
+    else:
+        # ln y = ln(γ/μ0) − Q/(RT): Eq. 2's prefactor form for a rate, read backwards
+        line = -ln_tau_from_prefactor(Ts, Q, -v["ln_gamma_over_mu0"])
+        at = -ln_tau_from_prefactor(T, Q, -v["ln_gamma_over_mu0"])
+        J = np.ones((Ts.size, 1))
+    yerr = None
+    if fit.details.get("weighted"):
+        yerr = [p.get("sigma_ln") for p in pts] if all("sigma_ln" in p for p in pts) else None
+    ax.errorbar(x, ln_y, yerr=yerr, fmt="o", label="observed: ln(ξ/t)")
+    label = (f"Q = {Q / 1e3:.4g} kJ/mol" + (" (held)" if fit.details["Q"] == "fixed" else "")
+             + f", γ/μ0 = {v['gamma_over_mu0']:.3g} m/s")
+    ax.plot(xs, line, "-", label=label)
+    if fit.covariance is not None:
+        sd = np.sqrt(np.einsum("ti,ij,tj->t", J, np.asarray(fit.covariance), J))
+        ax.fill_between(xs, line - 2 * sd, line + 2 * sd, alpha=0.25,
+                        label="± 2 stderr of the fitted law")
+    ax.set_ylabel("ln(γ/μ) [ln m/s]")
+    ax.set_title("Healing rate against temperature (fit-healing)")
+    ax.legend(fontsize="small")
+    top = ax.secondary_xaxis("top", functions=(lambda u: 1e3 / np.asarray(u) - ZERO_CELSIUS,
+                                               lambda c: 1e3 / (np.asarray(c) + ZERO_CELSIUS)))
+    top.set_xlabel("T [°C]")
+    rax.plot(x, ln_y - at, "o")
+    rax.set_xlabel("1000/T [1/K]")
+    rax.set_ylabel("residual")
+    return fig
+
+
 def plot_relaxation(fit):
     """ln E against t/τ_m in each fitted window (straight lines of slope −1, Eq. 3); residuals
     below."""
