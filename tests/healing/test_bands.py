@@ -185,12 +185,15 @@ def test_heal_band_on_the_command_line(card, tmp_path, capsys):
     assert "68 %" in capsys.readouterr().out
     history = tmp_path / "h.csv"
     history.write_text("time [s],temperature [°C]\n0,50\n600,60\n", encoding="utf-8")
-    refused = [["heal", "--card", str(path), *pore, "--history", str(history)],
-               ["heal", "--gamma-over-eta", "1e-9", *pore, "--temperature", "50"]]
-    for args in refused:
-        assert main([*args, "--band", "95"]) == 2
-        err = capsys.readouterr().err
-        assert len(err.strip().splitlines()) == 1 and "--band" in err
+    assert main(["heal", "--card", str(path), *pore, "--history", str(history), "--band", "95",
+                 "--json"]) == 0
+    entry = json.loads(capsys.readouterr().out)[0]
+    t = entry["healing"][0]["t_s"]
+    assert entry["band"]["low_s"]["95"][0] < t < entry["band"]["high_s"]["95"][0]
+    assert main(["heal", "--gamma-over-eta", "1e-9", *pore, "--temperature", "50",
+                 "--band", "95"]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "--band" in err
 
 
 def test_an_exactly_known_quantity_gives_a_band_from_the_others(card):
@@ -203,3 +206,83 @@ def test_an_exactly_known_quantity_gives_a_band_from_the_others(card):
     assert mu.cov[0, 0] == 0.0
     w = np.log(np.array(mc["high_s"]["68"]) / np.array(mc["low_s"]["68"]))[:, 0]
     assert np.all(np.isfinite(w)) and np.all(w > 0)
+
+
+# ---- along a temperature history ------------------------------------------------------------
+
+
+def test_a_hold_as_a_history_gives_the_isothermal_bands(card):
+    from plgafit.healing import TemperatureHistory
+    from plgafit.healing.bands import history_time_bands
+
+    T = ZERO_CELSIUS + 50.0
+    iso = healing_time_bands(card, [1.0, 2.0], [T], n=5_000, seed=4)
+    along = history_time_bands(card, [1.0, 2.0], TemperatureHistory.isothermal(T), n=5_000,
+                               seed=4)
+    # the same draws, each solved in closed form in both: equal to rounding
+    np.testing.assert_allclose(along["median_s"], iso["median_s"][0], rtol=1e-12)
+    np.testing.assert_allclose(along["high_s"]["95"], iso["high_s"]["95"][0], rtol=1e-12)
+
+
+def _step_history():
+    from plgafit.healing import TemperatureHistory
+
+    # 2 h at 45 °C, a 20 min ramp to 55 °C, then held: the target is reached in the hold
+    return TemperatureHistory((0.0, 7200.0, 8400.0), (ZERO_CELSIUS + 45.0, ZERO_CELSIUS + 45.0,
+                                                      ZERO_CELSIUS + 55.0))
+
+
+def test_the_first_order_band_along_a_history_is_the_finite_difference_of_the_time(card):
+    # Independent reference: perturb each card value, solve the time with the deterministic
+    # TemperatureHistory.time_at, and form ∂ ln t/∂p by central differences; σ = √(gᵀΣg)
+    from plgafit.healing import FlowLaw
+    from plgafit.healing.bands import _linear_along, _pieces
+
+    history = _step_history()
+    mu = MaterialUncertainty.from_card(card)
+    law = FlowLaw.from_card(card)
+    xi = float(law.rate(ZERO_CELSIUS + 45.0)) * 3.0 * 3600.0  # reached an hour into the hold
+    t0 = float(history.time_at(law, xi)[0])
+
+    def time_with(vec):
+        c = copy.deepcopy(card)
+        c["surface"]["gamma"]["value"] = vec[0]
+        v = c["viscoelastic"]
+        v["E_r"]["value"], v["E_s"]["value"] = vec[1], vec[4]
+        v["tau_m"]["at_T_ref"]["value"], v["tau_m"]["Q"]["value"] = math.exp(vec[2]), vec[3]
+        v["tau_s"]["at_T_ref"]["value"], v["tau_s"]["Q"]["value"] = math.exp(vec[5]), vec[6]
+        return float(history.time_at(FlowLaw.from_card(c), xi)[0])
+
+    g = np.empty(mu.mean.size)
+    for j in range(g.size):
+        h = 1e-5 * max(abs(mu.mean[j]), 1.0)
+        up, down = mu.mean.copy(), mu.mean.copy()
+        up[j] += h
+        down[j] -= h
+        g[j] = (math.log(time_with(up)) - math.log(time_with(down))) / (2 * h)
+    sd_fd = math.sqrt(g @ mu.cov @ g)
+    edges, nodes, weights = _pieces(history)
+    sd, _ = _linear_along(mu, np.array([t0]), edges, nodes, weights, history,
+                          float(history.temperatures[-1]))
+    # the pieces' 8-point quadrature is exact to rounding; central differences with h = 1e-5
+    # relative carry O(h²) and rounding/h ≈ 1e-11, so 1e-5 is ample
+    assert sd[0] == pytest.approx(sd_fd, rel=1e-5)
+
+
+def test_monte_carlo_and_linear_agree_along_a_history_for_small_normal_inputs(card):
+    from plgafit.healing import FlowLaw
+    from plgafit.healing.bands import history_time_bands
+
+    c = _normal_small(card, scale=0.5)
+    history = _step_history()
+    law = FlowLaw.from_card(c)
+    xi = [float(law.rate(ZERO_CELSIUS + 45.0)) * h * 3600.0 for h in (1.0, 3.0)]  # in the
+    # first hold, and in the last one after the ramp
+    mc = history_time_bands(c, xi, history, n=200_000, seed=8, bands=[95.0])
+    lin = history_time_bands(c, xi, history, method="linear", bands=[95.0])
+    w_mc = np.log(np.array(mc["high_s"]["95"]) / np.array(mc["low_s"]["95"]))
+    w_lin = np.log(np.array(lin["high_s"]["95"]) / np.array(lin["low_s"]["95"]))
+    # as for the isothermal bands: 5 % on the width, with 200,000 draws' 0.5 % sampling error
+    np.testing.assert_allclose(w_mc, w_lin, rtol=0.05)
+    # the nominal time is the deterministic solution of the same history
+    np.testing.assert_allclose(lin["median_s"], history.time_at(law, xi), rtol=1e-6)

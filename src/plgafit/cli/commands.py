@@ -566,25 +566,27 @@ def _add_bands(args, card: dict | None, runs, results, out) -> None:
     t = ξ μ(T)/γ: the reduced times ξ of the run and the card's correlated uncertainties
     (:func:`plgafit.healing.bands.healing_time_bands`).
     """
-    from plgafit.healing.bands import healing_time_bands
+    from plgafit.healing.bands import healing_time_bands, history_time_bands
 
     if card is None:
         raise UsageError("--band needs --card: the bands come from the card's uncertainties")
-    if any(T is None for T, _ in runs):
-        raise UsageError("--band is for isothermal runs (--temperature); a band along a "
-                         "--history is not available yet")
     if args.level == "viscoelastic" or any(e["level"] == "viscoelastic" for e in out):
         raise UsageError("--band rescales the reduced time of a viscous level; the "
                          "viscoelastic level is not a reduced-time solution")
-    for (T, _), res, entry in zip(runs, results, out, strict=True):
+    for (T, history), res, entry in zip(runs, results, out, strict=True):
         # the same seed for every temperature: the bands of one run come from the same draws
-        band = healing_time_bands(card, res.xi, [T], method=args.band_method, n=args.draws,
-                                  seed=args.seed, bands=args.band)
+        if T is None:
+            band = history_time_bands(card, res.xi, history, method=args.band_method,
+                                      n=args.draws, seed=args.seed, bands=args.band)
+        else:
+            band = healing_time_bands(card, res.xi, [T], method=args.band_method, n=args.draws,
+                                      seed=args.seed, bands=args.band)
+            band = {**band, "median_s": band["median_s"][0],
+                    "low_s": {b: v[0] for b, v in band["low_s"].items()},
+                    "high_s": {b: v[0] for b, v in band["high_s"].items()}}
         entry["band"] = {
             "method": band["method"], "draws": band["n"], "bands_percent": band["bands"],
-            "median_s": band["median_s"][0],
-            "low_s": {b: v[0] for b, v in band["low_s"].items()},
-            "high_s": {b: v[0] for b, v in band["high_s"].items()},
+            "median_s": band["median_s"], "low_s": band["low_s"], "high_s": band["high_s"],
             "source": "the card's gamma, E_r, E_s and tau_m, tau_s groups with their "
                       "correlations and dof; t = xi mu(T)/gamma",
         }

@@ -27,6 +27,7 @@ uncertainties are small (tests/healing/test_bands.py):
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -37,7 +38,7 @@ from plgafit.errors import UsageError
 from plgafit.models.arrhenius import ln_tau, ln_tau_jacobian
 from plgafit.models.viscoelastic import ln_shear_viscosity, ln_shear_viscosity_jacobian
 
-__all__ = ["BANDS", "MaterialUncertainty", "healing_time_bands"]
+__all__ = ["BANDS", "MaterialUncertainty", "healing_time_bands", "history_time_bands"]
 
 #: The central probabilities of the bands reported, percent.
 BANDS = (68.0, 95.0)
@@ -277,3 +278,166 @@ def healing_time_bands(card: dict, xi, T, *, method: str = "mc", n: int = 10_000
             "median_s": median.tolist(),
             "low_s": {f"{b:g}": low[b].tolist() for b in bands},
             "high_s": {f"{b:g}": high[b].tolist() for b in bands}}
+
+
+#: Widest temperature step (K) of one piece of a ramp in :func:`history_time_bands`: γ/μ
+#: changes by e^(Q/RT² · 0.25 K) ≈ 1.06 at most across it, so ξ interpolated linearly in time
+#: inside a piece is off by under 1 % of that piece's own share.
+_PIECE_K = 0.25
+
+
+def _pieces(history) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Piece ends (s), and Gauss-Legendre nodes (K) and weights (s) of each piece, of the
+    history up to its last breakpoint: holds whole, ramps cut into :data:`_PIECE_K` steps."""
+    x, w = np.polynomial.legendre.leggauss(8)
+    t = np.asarray(history.times, dtype=float)
+    T = np.asarray(history.temperatures, dtype=float)
+    edges, nodes, weights = [], [], []
+    for a, b, Ta, Tb in zip(t[:-1], t[1:], T[:-1], T[1:], strict=True):
+        if b <= a:
+            continue  # a step: no time passes
+        m = max(1, math.ceil(abs(Tb - Ta) / _PIECE_K))
+        cuts = np.linspace(a, b, m + 1)
+        for c0, c1 in itertools.pairwise(cuts):
+            half = 0.5 * (c1 - c0)
+            s = 0.5 * (c0 + c1) + half * x
+            edges.append(c1)
+            nodes.append(Ta + (Tb - Ta) * (s - a) / (b - a))
+            weights.append(half * w)
+    if not edges:
+        return np.zeros(0), np.zeros((0, 8)), np.zeros((0, 8))
+    return np.asarray(edges), np.asarray(nodes), np.asarray(weights)
+
+
+def history_time_bands(card: dict, xi, history, *, method: str = "mc", n: int = 10_000,
+                       seed: int | None = 0, bands=BANDS) -> dict:
+    """Median and central bands of the healing times along a temperature history.
+
+    Along a history the material no longer rescales time by one factor (each draw's Q changes
+    γ/μ differently at each temperature), so each draw's ξ_d(t) = ∫ γ_d/μ_d(T(t)) dt is
+    integrated over the history's pieces (8-point Gauss-Legendre, ramps cut every
+    :data:`_PIECE_K` K), and its time to each ξ_f is found inside its piece, or in closed
+    form after the last breakpoint, where T is held. ``method="linear"`` differentiates the
+    time instead: ∂t_f/∂p = ∫₀^t_f (γ/μ) ∂ln(μ/γ)/∂p dt / (γ/μ)(T(t_f)).
+
+    Parameters and returns as :func:`healing_time_bands`, with one history instead of a list
+    of temperatures: ``median_s`` etc. are lists over the fractions.
+    """
+    from scipy.special import ndtri, stdtrit
+
+    if method not in ("mc", "linear"):
+        raise UsageError(f"method must be 'mc' or 'linear', not {method!r}")
+    bands = tuple(float(b) for b in bands)
+    if not all(0.0 < b < 100.0 for b in bands):
+        raise UsageError(f"bands are central probabilities in percent in (0, 100), not {bands}")
+    if not (isinstance(n, int) and 100 <= n <= 1_000_000):
+        raise UsageError(f"n must be a number of draws from 100 to 1e6, not {n!r}")
+    mu = MaterialUncertainty.from_card(card)
+    xi = np.atleast_1d(np.asarray(xi, dtype=float))
+    edges, nodes, weights = _pieces(history)
+    T_end = float(history.temperatures[-1])
+    if method == "mc":
+        draws = mu.draws(n, np.random.default_rng(seed))
+        ok = np.all(draws[:, [mu._index(x) for x in ("gamma", "E_r", "E_s") if x in mu.names]]
+                    > 0, axis=1)
+        draws = draws[ok]
+    else:
+        draws = mu.mean[None, :]
+    # draws a block at a time: the rates of one block at every node stay under 2e7 numbers
+    size = max(1, int(2e7 // max(1, nodes.size)))
+    times = np.concatenate([_times_along(mu, draws[i:i + size], xi, edges, nodes, weights,
+                                         history, T_end)
+                            for i in range(0, draws.shape[0], size)])          # (d, f)
+    low, high = {}, {}
+    if method == "mc":
+        qs = [50.0] + [q for b in bands for q in (50.0 - b / 2.0, 50.0 + b / 2.0)]
+        pct = np.percentile(np.log(times), qs, axis=0)
+        median = np.exp(pct[0])
+        for j, b in enumerate(bands):
+            low[b], high[b] = np.exp(pct[1 + 2 * j]), np.exp(pct[2 + 2 * j])
+    else:
+        median = times[0]
+        sd, nu = _linear_along(mu, median, edges, nodes, weights, history, T_end)
+        for b in bands:
+            p = 0.5 + b / 200.0
+            k = np.where(np.isfinite(nu), stdtrit(np.where(np.isfinite(nu), nu, 1.0), p),
+                         ndtri(p))
+            low[b], high[b] = median * np.exp(-k * sd), median * np.exp(k * sd)
+    return {"method": method, "n": int(draws.shape[0]) if method == "mc" else None,
+            "bands": list(bands), "median_s": median.tolist(),
+            "low_s": {f"{b:g}": low[b].tolist() for b in bands},
+            "high_s": {f"{b:g}": high[b].tolist() for b in bands}}
+
+
+def _times_along(mu, draws, xi, edges, nodes, weights, history, T_end) -> np.ndarray:
+    """Each draw's time (s) to each ξ_f along the history, shape (draws, fractions)."""
+    rate_end = np.exp(-mu.ln_t_shift(draws, [T_end])[:, 0])                      # (d,)
+    if edges.size:
+        rates = np.exp(-mu.ln_t_shift(draws, nodes.ravel())).reshape(
+            draws.shape[0], *nodes.shape)                                          # (d, p, 8)
+        cum = np.cumsum(np.einsum("dpk,pk->dp", rates, weights), axis=1)         # (d, p)
+    else:
+        cum = np.zeros((draws.shape[0], 0))
+    starts = np.r_[float(history.times[0]), edges[:-1]] if edges.size else np.zeros(0)
+    out = np.empty((draws.shape[0], xi.size))
+    total = cum[:, -1] if cum.shape[1] else np.zeros(draws.shape[0])
+    t_last = float(edges[-1]) if edges.size else 0.0
+    if edges.size:
+        # ln(γ/μ) at every piece boundary, for the solve inside a piece
+        bounds = history.temperature(np.r_[starts[0], edges])
+        ln_r = -mu.ln_t_shift(draws, bounds)                                      # (d, p+1)
+    for j, x in enumerate(xi):
+        tail = total < x
+        out[tail, j] = t_last + (x - total[tail]) / rate_end[tail]
+        if np.any(~tail):
+            rows = np.flatnonzero(~tail)
+            k = np.array([int(np.searchsorted(cum[r], x)) for r in rows])
+            prev = np.where(k > 0, cum[rows, np.maximum(k - 1, 0)], 0.0)
+            # inside the piece ln(γ/μ) is linear in t to O((ΔT/T)²): ∫ r dt = (r(s) − r_a)/β,
+            # β = d ln r/dt, solved for s in closed form (a hold, β = 0, is the limit)
+            dt = edges[k] - starts[k]
+            r_a = np.exp(ln_r[rows, k])
+            beta = (ln_r[rows, k + 1] - ln_r[rows, k]) / dt
+            need = x - prev
+            with np.errstate(divide="ignore", invalid="ignore"):
+                step = np.where(np.abs(beta * dt) > 1e-9,
+                                np.log1p(beta * need / r_a) / beta, need / r_a)
+            out[rows, j] = starts[k] + np.clip(step, 0.0, dt)
+    return out
+
+
+def _linear_along(mu, t_f, edges, nodes, weights, history, T_end):
+    """σ of ln t_f and its Welch-Satterthwaite dof, first order along the history."""
+    out_sd, out_nu = [], []
+    x = mu.mean
+    for t in np.atleast_1d(t_f):
+        # ∫₀^t r(T) g(T) dt over the pieces up to t (the last one cut at t), plus the hold
+        # after the last breakpoint; g = ∂ ln(μ/γ)/∂p, r = γ/μ at the card's values
+        grad_int = np.zeros(x.size)
+        start = float(history.times[0])
+        gl_x, gl_w = np.polynomial.legendre.leggauss(8)
+        for e, Tn, wn in zip(edges, nodes, weights, strict=True):
+            if start >= t:
+                break
+            if e > t:  # the piece t falls in: its own nodes on [start, t]
+                half = 0.5 * (t - start)
+                Tn = history.temperature(0.5 * (start + t) + half * gl_x)
+                wn = half * gl_w
+            r = np.exp(-mu.ln_t_shift(x, Tn))             # (nodes,): x is one vector
+            grad_int += (r * wn) @ mu.gradient(Tn)
+            start = min(e, t)
+        if t > start:
+            r_end = float(np.exp(-mu.ln_t_shift(x, [T_end])[0]))
+            grad_int += r_end * (t - start) * mu.gradient([T_end])[0]
+        T_f = float(history.temperature(t))
+        r_f = float(np.exp(-mu.ln_t_shift(x, [T_f])[0]))
+        dlnt = grad_int / r_f / t                                   # ∂ ln t_f/∂p
+        parts = []
+        for idx, dof in mu.blocks:
+            idx = list(idx)
+            parts.append((float(dlnt[idx] @ mu.cov[np.ix_(idx, idx)] @ dlnt[idx]), dof))
+        var = sum(v for v, _ in parts)
+        denom = sum(v * v / d for v, d in parts if d is not None and math.isfinite(d))
+        out_sd.append(math.sqrt(var))
+        out_nu.append(var * var / denom if denom > 0 else math.inf)
+    return np.asarray(out_sd), np.asarray(out_nu)
