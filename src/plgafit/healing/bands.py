@@ -213,6 +213,43 @@ def _unscaled(q: dict, pointer: str) -> float:
     return q["stderr"] / coverage_factor(q.get("dof"))
 
 
+def _request(method: str, bands, n, n_max: int) -> tuple[float, ...]:
+    """The bands asked for, after checking the method, the bands and the number of draws."""
+    if method not in ("mc", "linear"):
+        raise UsageError(f"method must be 'mc' or 'linear', not {method!r}")
+    bands = tuple(float(b) for b in bands)
+    if not all(0.0 < b < 100.0 for b in bands):
+        raise UsageError(f"bands are central probabilities in percent in (0, 100), not {bands}")
+    if not (isinstance(n, int) and 100 <= n <= n_max):
+        raise UsageError(f"n must be a number of draws from 100 to {n_max:.0e}, not {n!r}")
+    return bands
+
+
+def _material_draws(mu: MaterialUncertainty, n: int, seed) -> np.ndarray:
+    """``n`` draws of the material, less those with γ or a modulus at or below 0 (not a
+    material)."""
+    draws = mu.draws(n, np.random.default_rng(seed))
+    cols = [mu._index(x) for x in ("gamma", "E_r", "E_s") if x in mu.names]
+    return draws[np.all(draws[:, cols] > 0, axis=1)]
+
+
+def _quantiles(values: np.ndarray, bands) -> tuple[np.ndarray, dict, dict]:
+    """Median and each band's lower and upper quantile of ``values`` over its first axis."""
+    qs = [50.0] + [q for b in bands for q in (50.0 - b / 2.0, 50.0 + b / 2.0)]
+    pct = np.percentile(values, qs, axis=0)
+    return (pct[0], {b: pct[1 + 2 * j] for j, b in enumerate(bands)},
+            {b: pct[2 + 2 * j] for j, b in enumerate(bands)})
+
+
+def _t_quantile(nu, p: float) -> np.ndarray:
+    """The Student t quantile at p with ``nu`` dof (the normal one where ν is infinite)."""
+    from scipy.special import ndtri, stdtrit
+
+    nu = np.asarray(nu, dtype=float)
+    finite = np.isfinite(nu)
+    return np.where(finite, stdtrit(np.where(finite, nu, 1.0), p), ndtri(p))
+
+
 def healing_time_bands(card: dict, xi, T, *, method: str = "mc", n: int = 10_000,
                        seed: int | None = 0, bands=BANDS) -> dict:
     """Median and central bands of the healing times t = ξ μ(T)/γ at temperatures T.
@@ -237,15 +274,7 @@ def healing_time_bands(card: dict, xi, T, *, method: str = "mc", n: int = 10_000
         ``{"method", "n", "bands", "median_s" (k, f), "low_s"/"high_s": {band: (k, f)}}``,
         times in s, as nested lists.
     """
-    from scipy.special import ndtri, stdtrit
-
-    if method not in ("mc", "linear"):
-        raise UsageError(f"method must be 'mc' or 'linear', not {method!r}")
-    bands = tuple(float(b) for b in bands)
-    if not all(0.0 < b < 100.0 for b in bands):
-        raise UsageError(f"bands are central probabilities in percent in (0, 100), not {bands}")
-    if not (isinstance(n, int) and 100 <= n <= 10_000_000):
-        raise UsageError(f"n must be a number of draws from 100 to 1e7, not {n!r}")
+    bands = _request(method, bands, n, 10_000_000)
     mu = MaterialUncertainty.from_card(card)
     ln_xi = np.log(np.atleast_1d(np.asarray(xi, dtype=float)))
     T = np.atleast_1d(np.asarray(T, dtype=float))
@@ -256,24 +285,18 @@ def healing_time_bands(card: dict, xi, T, *, method: str = "mc", n: int = 10_000
         median = np.exp(centre)
         for b in bands:
             p = 0.5 + b / 200.0
-            k = np.where(np.isfinite(nu), stdtrit(np.where(np.isfinite(nu), nu, 1.0), p),
-                         ndtri(p))
+            k = _t_quantile(nu, p)
             low[b] = np.exp(centre - (k * sd)[:, None])
             high[b] = np.exp(centre + (k * sd)[:, None])
     else:
-        rng = np.random.default_rng(seed)
-        draws = mu.draws(n, rng)
-        # a draw of γ or of a modulus at or below 0 is not a material: it is left out
-        ok = np.all(draws[:, [mu._index(x) for x in ("gamma", "E_r", "E_s") if x in mu.names]]
-                    > 0, axis=1)
-        shift = mu.ln_t_shift(draws[ok], T)                      # (draws, k)
-        qs = [50.0] + [q for b in bands for q in (50.0 - b / 2.0, 50.0 + b / 2.0)]
-        pct = np.percentile(shift, qs, axis=0)                   # (len(qs), k)
-        median = np.exp(pct[0][:, None] + ln_xi[None, :])
-        for j, b in enumerate(bands):
-            low[b] = np.exp(pct[1 + 2 * j][:, None] + ln_xi[None, :])
-            high[b] = np.exp(pct[2 + 2 * j][:, None] + ln_xi[None, :])
-        n = int(ok.sum())
+        draws = _material_draws(mu, n, seed)
+        shift = mu.ln_t_shift(draws, T)                          # (draws, k)
+        med, lo, hi = _quantiles(shift, bands)                   # each (k,)
+        median = np.exp(med[:, None] + ln_xi[None, :])
+        for b in bands:
+            low[b] = np.exp(lo[b][:, None] + ln_xi[None, :])
+            high[b] = np.exp(hi[b][:, None] + ln_xi[None, :])
+        n = int(draws.shape[0])
     return {"method": method, "n": n if method == "mc" else None, "bands": list(bands),
             "median_s": median.tolist(),
             "low_s": {f"{b:g}": low[b].tolist() for b in bands},
@@ -323,24 +346,13 @@ def history_time_bands(card: dict, xi, history, *, method: str = "mc", n: int = 
     Parameters and returns as :func:`healing_time_bands`, with one history instead of a list
     of temperatures: ``median_s`` etc. are lists over the fractions.
     """
-    from scipy.special import ndtri, stdtrit
-
-    if method not in ("mc", "linear"):
-        raise UsageError(f"method must be 'mc' or 'linear', not {method!r}")
-    bands = tuple(float(b) for b in bands)
-    if not all(0.0 < b < 100.0 for b in bands):
-        raise UsageError(f"bands are central probabilities in percent in (0, 100), not {bands}")
-    if not (isinstance(n, int) and 100 <= n <= 1_000_000):
-        raise UsageError(f"n must be a number of draws from 100 to 1e6, not {n!r}")
+    bands = _request(method, bands, n, 1_000_000)
     mu = MaterialUncertainty.from_card(card)
     xi = np.atleast_1d(np.asarray(xi, dtype=float))
     edges, nodes, weights = _pieces(history)
     T_end = float(history.temperatures[-1])
     if method == "mc":
-        draws = mu.draws(n, np.random.default_rng(seed))
-        ok = np.all(draws[:, [mu._index(x) for x in ("gamma", "E_r", "E_s") if x in mu.names]]
-                    > 0, axis=1)
-        draws = draws[ok]
+        draws = _material_draws(mu, n, seed)
     else:
         draws = mu.mean[None, :]
     # draws a block at a time: the rates of one block at every node stay under 2e7 numbers
@@ -350,18 +362,16 @@ def history_time_bands(card: dict, xi, history, *, method: str = "mc", n: int = 
                             for i in range(0, draws.shape[0], size)])          # (d, f)
     low, high = {}, {}
     if method == "mc":
-        qs = [50.0] + [q for b in bands for q in (50.0 - b / 2.0, 50.0 + b / 2.0)]
-        pct = np.percentile(np.log(times), qs, axis=0)
-        median = np.exp(pct[0])
-        for j, b in enumerate(bands):
-            low[b], high[b] = np.exp(pct[1 + 2 * j]), np.exp(pct[2 + 2 * j])
+        med, lo, hi = _quantiles(np.log(times), bands)
+        median = np.exp(med)
+        for b in bands:
+            low[b], high[b] = np.exp(lo[b]), np.exp(hi[b])
     else:
         median = times[0]
         sd, nu = _linear_along(mu, median, edges, nodes, weights, history, T_end)
         for b in bands:
             p = 0.5 + b / 200.0
-            k = np.where(np.isfinite(nu), stdtrit(np.where(np.isfinite(nu), nu, 1.0), p),
-                         ndtri(p))
+            k = _t_quantile(nu, p)
             low[b], high[b] = median * np.exp(-k * sd), median * np.exp(k * sd)
     return {"method": method, "n": int(draws.shape[0]) if method == "mc" else None,
             "bands": list(bands), "median_s": median.tolist(),
