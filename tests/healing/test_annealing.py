@@ -226,3 +226,30 @@ def test_heal_annealing_modes_on_the_command_line(annealed_card, tmp_path, capsy
     write_card({k: v for k, v in annealed_card.items() if k != "annealed"}, plain)
     assert main(["heal", "--card", str(plain), *argv[3:], "--annealing", "full"]) == 2
     assert "holds no annealed states" in capsys.readouterr().err
+
+
+def test_bands_of_the_fully_annealed_state_come_from_its_own_uncertainties(annealed_card,
+                                                                           tmp_path, capsys):
+    import json
+
+    from plgafit.card import write_card
+    from plgafit.cli import main
+    from plgafit.healing import FlowLaw
+    from plgafit.healing.bands import healing_time_bands
+
+    path = tmp_path / "card.json"
+    write_card(annealed_card, path)
+    argv = ["heal", "--card", str(path), "--volume", "91.6um3", "--aspect", "0.357", "--H0",
+            "25um", "--temperature", "50", "--level", "table", "--json", "--band", "95"]
+    assert main([*argv, "--annealing", "full"]) == 0
+    entry = json.loads(capsys.readouterr().out)[0]
+    last = max(annealed_card["annealed"], key=lambda s: s["hours"])  # 2 h: the highest X
+    state = {"surface": last["surface"], "viscoelastic": last["viscoelastic"]}
+    xi = entry["healing"][0]["t_s"] * float(FlowLaw.from_card(state).rate(ZERO_CELSIUS + 50.0))
+    ref = healing_time_bands(state, [xi], [ZERO_CELSIUS + 50.0], n=10_000, seed=0, bands=[95])
+    # the 2 h state's γ (25.3 ± 3.2 mN/m, dof 1) sets this band, not the card's
+    assert entry["band"]["high_s"]["95"][0] == pytest.approx(ref["high_s"]["95"][0][0],
+                                                             rel=1e-12)
+    assert main([*argv, "--annealing", "coupled"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "coupled" in err[0]

@@ -497,7 +497,8 @@ def cmd_heal(args) -> int:
     if bar is not None:
         bar.close()
     if args.band:
-        _add_bands(args, card, runs, results, out)
+        _add_bands(args, _band_material(card, mode, annealed) if annealed else card, runs,
+                   results, out)
     if args.plot:
         from plgafit.atomic import check_output
         from plgafit.plotting import healing_figure_png
@@ -530,10 +531,26 @@ def _annealing(args, card: dict | None):
                              "annealed states (plgafit card --annealed)")
         return "none", None
     mode = args.annealing or "coupled"
-    if args.band and mode != "none":
-        raise UsageError("--band is for the card as measured (--annealing none); bands of "
-                         "annealed states are not available yet")
+    if args.band and mode == "coupled":
+        raise UsageError("--band is for --annealing none or full (one material state); bands "
+                         "of the coupled prediction are not available yet")
     return mode, AnnealedMaterial.from_card(card)
+
+
+def _band_material(card: dict, mode: str, annealed) -> dict:
+    """The material whose uncertainties make the bands: the card, or for ``--annealing full``
+    its last annealed state (the one of highest X), as a card of its two sections."""
+    if mode != "full":
+        return card
+    import warnings
+
+    from plgafit.errors import ExtrapolationWarning
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ExtrapolationWarning)  # the anneal temperature
+        last = max(card["annealed"], key=lambda s: annealed.kinetics.state_of_anneal(
+            s["hours"], s["temperature"]["value"]))
+    return {"surface": last.get("surface", {}), "viscoelastic": last.get("viscoelastic", {})}
 
 
 def _apply_annealing(entry: dict, mode: str, annealed, law, history, res) -> None:
@@ -561,10 +578,10 @@ def _apply_annealing(entry: dict, mode: str, annealed, law, history, res) -> Non
 
 
 def _add_bands(args, card: dict | None, runs, results, out) -> None:
-    """Each isothermal entry's ``band``: median and bands of its healing times (issue 11 §3).
-
-    t = ξ μ(T)/γ: the reduced times ξ of the run and the card's correlated uncertainties
-    (:func:`plgafit.healing.bands.healing_time_bands`).
+    """Each entry's ``band``: median and bands of its healing times (issue 11 §3), from the
+    reduced times ξ of the run and the correlated uncertainties of ``card``
+    (:func:`plgafit.healing.bands.healing_time_bands`, or along a history
+    :func:`~plgafit.healing.bands.history_time_bands`).
     """
     from plgafit.healing.bands import healing_time_bands, history_time_bands
 
