@@ -27,9 +27,8 @@ from plgafit.constants import ZERO_CELSIUS
 from plgafit.errors import ExtrapolationWarning, HealingError, UsageError
 from plgafit.healing.history import LN_VISCOSITY_MAX, FlowLaw, TemperatureHistory
 from plgafit.models.arrhenius import ln_tau
-from plgafit.vocabulary import ANNEALING_MODES
 
-__all__ = ["ANNEALING_MODES", "AnnealedMaterial", "SolventKinetics"]
+__all__ = ["AnnealedMaterial", "SolventKinetics"]
 
 
 @dataclass(frozen=True)

@@ -307,12 +307,14 @@ def healing_time_bands(card: dict, xi, T, *, method: str = "mc", n: int = 10_000
 #: changes by e^(Q/RT² · 0.25 K) ≈ 1.06 at most across it, so ξ interpolated linearly in time
 #: inside a piece is off by under 1 % of that piece's own share.
 _PIECE_K = 0.25
+#: The 8-point Gauss-Legendre rule of every piece (nodes on [-1, 1], weights).
+_GL8 = np.polynomial.legendre.leggauss(8)
 
 
 def _pieces(history) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Piece ends (s), and Gauss-Legendre nodes (K) and weights (s) of each piece, of the
     history up to its last breakpoint: holds whole, ramps cut into :data:`_PIECE_K` steps."""
-    x, w = np.polynomial.legendre.leggauss(8)
+    x, w = _GL8
     t = np.asarray(history.times, dtype=float)
     T = np.asarray(history.temperatures, dtype=float)
     edges, nodes, weights = [], [], []
@@ -425,7 +427,7 @@ def _linear_along(mu, t_f, edges, nodes, weights, history, T_end):
         # after the last breakpoint; g = ∂ ln(μ/γ)/∂p, r = γ/μ at the card's values
         grad_int = np.zeros(x.size)
         start = float(history.times[0])
-        gl_x, gl_w = np.polynomial.legendre.leggauss(8)
+        gl_x, gl_w = _GL8
         for e, Tn, wn in zip(edges, nodes, weights, strict=True):
             if start >= t:
                 break
