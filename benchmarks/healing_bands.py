@@ -9,6 +9,11 @@ error: it uses Welch-Satterthwaite dof where Monte Carlo draws each input's own 
 
 Targets (issue 11 §3): 10,000 draws per temperature well under a second.
 
+The coupled mode (``--annealing coupled``, the card with data/plga-annealed's three states) is
+timed beside it: there each draw is an integration along X(t), not a rescaling. Its error is
+that of the card's own coupled time against the scalar solver
+:meth:`~plgafit.healing.annealing.AnnealedMaterial.time_at` (kinks cut exactly).
+
 Run: ``python benchmarks/healing_bands.py [--quick]``.
 """
 
@@ -23,8 +28,10 @@ import numpy as np
 
 from plgafit.constants import ZERO_CELSIUS
 from plgafit.errors import PlgafitWarning
-from plgafit.healing.bands import healing_time_bands
-from plgafit.pipeline import characterize
+from plgafit.healing import TemperatureHistory
+from plgafit.healing.annealing import AnnealedMaterial
+from plgafit.healing.bands import CoupledUncertainty, coupled_time_bands, healing_time_bands
+from plgafit.pipeline import Anneal, characterize
 
 ROOT = Path(__file__).resolve().parents[1]
 T = ZERO_CELSIUS + np.arange(40.0, 71.0, 5.0)
@@ -62,8 +69,32 @@ def main() -> int:
     rows += ["", f"Reference: Monte Carlo with {n_ref:,} draws. Target: 10,000 draws per "
              f"temperature well under 1 s: {1e3 * t10k:.1f} ms for 7 temperatures, "
              f"{'met' if t10k < 0.1 else 'missed'}."]
+    rows += ["", _coupled_table(args.quick)]
     print("\n".join(rows))
     return 0
+
+
+def _coupled_table(quick: bool) -> str:
+    """Wall time of the coupled bands at 40 and 65 °C, and the quadrature's error."""
+    states = [Anneal(h, ZERO_CELSIUS + 65.0, (ROOT / "data" / "plga-annealed" / f"{h:g}h_65C",))
+              for h in (0.5, 1, 2)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", PlgafitWarning)
+        card = characterize([ROOT / "data" / "plga-dry"], annealed=states)[0]
+        model = CoupledUncertainty.from_card(card)
+        material = AnnealedMaterial.from_card(card)
+        xi = [7.66e-6]  # the Fig. 9 pore at 85 % (table level)
+        rows = ["| coupled mode, T | draws | wall time, ms | error of the card's own time |",
+                "|---|---|---|---|"]
+        for T in (40.0, 65.0):
+            h = TemperatureHistory.isothermal(ZERO_CELSIUS + T)
+            err = abs(model.times(model.mean[None], xi, h)[0, 0] / material.time_at(h, xi)[0]
+                      - 1.0)
+            for n in (1_000,) if quick else (1_000, 10_000):
+                s, _ = _best(lambda n=n, h=h: coupled_time_bands(card, xi, h, n=n, seed=1),
+                             repeat=2 if quick else 3)
+                rows.append(f"| {T:.0f} °C | {n:,} | {1e3 * s:.0f} | {err:.1e} |")
+    return "\n".join(rows)
 
 
 if __name__ == "__main__":

@@ -250,6 +250,120 @@ def test_bands_of_the_fully_annealed_state_come_from_its_own_uncertainties(annea
     # the 2 h state's γ (25.3 ± 3.2 mN/m, dof 1) sets this band, not the card's
     assert entry["band"]["high_s"]["95"][0] == pytest.approx(ref["high_s"]["95"][0][0],
                                                              rel=1e-12)
-    assert main([*argv, "--annealing", "coupled"]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "coupled" in err[0]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ExtrapolationWarning)
+        assert main([*argv, "--annealing", "coupled"]) == 0
+    entry = json.loads(capsys.readouterr().out)[0]
+    band, t = entry["band"], entry["healing"][0]["t_s"]
+    assert "solvent" in band["source"]
+    assert band["low_s"]["95"][0] < t < band["high_s"]["95"][0]
+
+
+# ---- bands of the coupled prediction (issue 11 §3 with §1.4) ---------------------------------
+
+def _card_of_draw(card: dict, model, row: np.ndarray) -> dict:
+    """The card with every uncertain quantity set to one parameter row of
+    :class:`~plgafit.healing.bands.CoupledUncertainty` (the inverse of its layout)."""
+    import copy
+
+    c = copy.deepcopy(card)
+    sections = [c, *c["annealed"]]
+    for sec, mu, off in zip(sections, model.states, model.offsets[:-1], strict=True):
+        x = dict(zip(mu.names, row[off:off + mu.mean.size], strict=True))
+        sec["surface"]["gamma"]["value"] = x["gamma"]
+        v = sec["viscoelastic"]
+        v["E_r"]["value"] = x["E_r"]
+        for tag, E in (("m", None), ("s", "E_s")):
+            if f"Q_{tag}" not in x:
+                continue
+            g = v[f"tau_{tag}"]
+            g["Q"]["value"] = x[f"Q_{tag}"]
+            g["at_T_ref"]["value"] = math.exp(x[f"ln_tau_{tag}_ref"])
+            if E:
+                v[E]["value"] = x[E]
+    r = c["solvent"]["rate"]
+    r["Q"]["value"] = row[model.offsets[-1] + 1]
+    r["at_T_ref"]["value"] = math.exp(row[model.offsets[-1]])
+    return c
+
+
+def test_coupled_times_of_any_draw_are_the_scalar_coupled_solution(annealed_card):
+    """The vectorised quadrature of the bands against AnnealedMaterial.time_at (Brent's method
+    on pieces cut exactly at every kink) for the card's values and for drawn materials, whose
+    states' order in X and solvent rate differ from the card's."""
+    from plgafit.healing.annealing import AnnealedMaterial
+    from plgafit.healing.bands import CoupledUncertainty
+
+    model = CoupledUncertainty.from_card(annealed_card)
+    rows = np.vstack([model.mean, model.draws(6, np.random.default_rng(3))])
+    xi = np.array([1e-8, 1e-7, _xi85(2.5e-6)])
+    histories = [TemperatureHistory.isothermal(ZERO_CELSIUS + T) for T in (40.0, 50.0, 65.0)]
+    histories.append(TemperatureHistory.ramp(ZERO_CELSIUS + 20.0, 0.01, ZERO_CELSIUS + 70.0))
+    worst = 0.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ExtrapolationWarning)
+        for h in histories:
+            fast = model.times(rows, xi, h)
+            for row, t in zip(rows, fast, strict=True):
+                ref = AnnealedMaterial.from_card(_card_of_draw(annealed_card, model, row))
+                worst = max(worst, float(np.max(np.abs(t / ref.time_at(h, xi) - 1.0))))
+    # the kinks where X passes a state fall inside a piece of ratio 1.25 in time: a jump in
+    # d ln r/dX integrated by 8 points leaves ~1e-4 of that piece (measured 2.9e-4 worst);
+    # 1e-3 is a tenth of the narrowest 68 % band of the shipped card (±3 %)
+    assert worst < 1e-3
+
+
+def test_coupled_monte_carlo_and_linear_bands_agree_for_small_normal_inputs(annealed_card):
+    import copy
+
+    from plgafit.healing.bands import coupled_time_bands
+
+    c = copy.deepcopy(annealed_card)
+    for sec in [c, *c["annealed"]]:
+        for q in (sec["surface"]["gamma"], sec["viscoelastic"]["E_r"],
+                  sec["viscoelastic"].get("E_s")):
+            if q is not None:
+                q.pop("dof", None)
+                q["stderr"] *= 0.05
+        for key in ("tau_m", "tau_s"):
+            g = sec["viscoelastic"].get(key)
+            if g is not None:
+                g["Q"].pop("dof", None)
+                g["at_T_ref"].pop("dof", None)
+                g["Q"]["stderr"] *= 0.05
+                g["ln_at_T_ref_stderr"] *= 0.05
+    r = c["solvent"]["rate"]
+    r["Q"].pop("dof", None)
+    r["at_T_ref"].pop("dof", None)
+    r["Q"]["stderr"] *= 0.05
+    r["ln_at_T_ref_stderr"] *= 0.05
+    xi = [_xi85(2.5e-6)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ExtrapolationWarning)
+        for T in (45.0, 60.0):
+            h = TemperatureHistory.isothermal(ZERO_CELSIUS + T)
+            mc = coupled_time_bands(c, xi, h, n=20_000, seed=2, bands=[95.0])
+            lin = coupled_time_bands(c, xi, h, method="linear", bands=[95.0])
+            w_mc = math.log(mc["high_s"]["95"][0] / mc["low_s"]["95"][0])
+            w_lin = math.log(lin["high_s"]["95"][0] / lin["low_s"]["95"][0])
+            # normal inputs at 5 % of the card's stderr: first order is exact to O(σ²) and the
+            # sampling error of a 95 % width from 20,000 draws is ~1.5 %: 5 % (issue 11 §3)
+            assert w_mc == pytest.approx(w_lin, rel=0.05)
+
+
+def test_coupled_bands_of_the_shipped_card_bracket_the_coupled_time(material, annealed_card):
+    from plgafit.healing.bands import coupled_time_bands
+
+    xi = [_xi85(2.5e-6)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ExtrapolationWarning)
+        for T in (40.0, 65.0):
+            h = TemperatureHistory.isothermal(ZERO_CELSIUS + T)
+            t = material.time_at(h, xi)[0]
+            b = coupled_time_bands(annealed_card, xi, h, n=10_000, seed=0)
+            lo68, hi68 = b["low_s"]["68"][0], b["high_s"]["68"][0]
+            lo95, hi95 = b["low_s"]["95"][0], b["high_s"]["95"][0]
+            assert lo95 < lo68 < t < hi68 < hi95
+            # the median of the draws sits near the card's own time: the inputs are symmetric
+            # in log space, so only the curvature of ln t moves it (a few % of the 68 % band)
+            assert abs(math.log(b["median_s"][0] / t)) < 0.25 * math.log(hi68 / lo68)

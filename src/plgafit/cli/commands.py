@@ -498,7 +498,7 @@ def cmd_heal(args) -> int:
         bar.close()
     if args.band:
         _add_bands(args, _band_material(card, mode, annealed) if annealed else card, runs,
-                   results, out)
+                   results, out, coupled=mode == "coupled")
     if args.plot:
         from plgafit.atomic import check_output
         from plgafit.plotting import healing_figure_png
@@ -531,9 +531,6 @@ def _annealing(args, card: dict | None):
                              "annealed states (plgafit card --annealed)")
         return "none", None
     mode = args.annealing or "coupled"
-    if args.band and mode == "coupled":
-        raise UsageError("--band is for --annealing none or full (one material state); bands "
-                         "of the coupled prediction are not available yet")
     return mode, AnnealedMaterial.from_card(card)
 
 
@@ -577,13 +574,14 @@ def _apply_annealing(entry: dict, mode: str, annealed, law, history, res) -> Non
         "solvent lost along the history (Eq. 14)"))
 
 
-def _add_bands(args, card: dict | None, runs, results, out) -> None:
+def _add_bands(args, card: dict | None, runs, results, out, *, coupled: bool = False) -> None:
     """Each entry's ``band``: median and bands of its healing times (issue 11 §3), from the
     reduced times ξ of the run and the correlated uncertainties of ``card``
     (:func:`plgafit.healing.bands.healing_time_bands`, or along a history
-    :func:`~plgafit.healing.bands.history_time_bands`).
+    :func:`~plgafit.healing.bands.history_time_bands`; ``coupled``: every state's and the
+    solvent kinetics' uncertainties, :func:`~plgafit.healing.bands.coupled_time_bands`).
     """
-    from plgafit.healing.bands import healing_time_bands, history_time_bands
+    from plgafit.healing.bands import coupled_time_bands, healing_time_bands, history_time_bands
 
     if card is None:
         raise UsageError("--band needs --card: the bands come from the card's uncertainties")
@@ -592,7 +590,10 @@ def _add_bands(args, card: dict | None, runs, results, out) -> None:
                          "viscoelastic level is not a reduced-time solution")
     for (T, history), res, entry in zip(runs, results, out, strict=True):
         # the same seed for every temperature: the bands of one run come from the same draws
-        if T is None:
+        if coupled:
+            band = coupled_time_bands(card, res.xi, history, method=args.band_method,
+                                      n=args.draws, seed=args.seed, bands=args.band)
+        elif T is None:
             band = history_time_bands(card, res.xi, history, method=args.band_method,
                                       n=args.draws, seed=args.seed, bands=args.band)
         else:
@@ -604,8 +605,11 @@ def _add_bands(args, card: dict | None, runs, results, out) -> None:
         entry["band"] = {
             "method": band["method"], "draws": band["n"], "bands_percent": band["bands"],
             "median_s": band["median_s"], "low_s": band["low_s"], "high_s": band["high_s"],
-            "source": "the card's gamma, E_r, E_s and tau_m, tau_s groups with their "
-                      "correlations and dof; t = xi mu(T)/gamma",
+            "source": ("every state's gamma, E_r, E_s and tau_m, tau_s groups and the solvent "
+                       "rate group of the card, with their correlations and dof; xi integrated "
+                       "along the coupled state X(t) for each draw" if coupled else
+                       "the card's gamma, E_r, E_s and tau_m, tau_s groups with their "
+                       "correlations and dof; t = xi mu(T)/gamma"),
         }
 
 

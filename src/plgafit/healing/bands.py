@@ -34,11 +34,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from plgafit.card import coverage_factor
-from plgafit.errors import UsageError
+from plgafit.errors import HealingError, UsageError
 from plgafit.models.arrhenius import ln_tau, ln_tau_jacobian
 from plgafit.models.viscoelastic import ln_shear_viscosity, ln_shear_viscosity_jacobian
 
-__all__ = ["BANDS", "MaterialUncertainty", "healing_time_bands", "history_time_bands"]
+__all__ = ["BANDS", "CoupledUncertainty", "MaterialUncertainty", "coupled_time_bands",
+           "healing_time_bands", "history_time_bands"]
 
 #: The central probabilities of the bands reported, percent.
 BANDS = (68.0, 95.0)
@@ -453,3 +454,325 @@ def _linear_along(mu, t_f, edges, nodes, weights, history, T_end):
         out_sd.append(math.sqrt(var))
         out_nu.append(var * var / denom if denom > 0 else math.inf)
     return np.asarray(out_sd), np.asarray(out_nu)
+
+
+#: Geometric ratio of the time pieces of the coupled bands' quadrature: γ/μ and X are smooth
+#: over a factor 1.25 in time, which 8 Gauss-Legendre points integrate to ~1e-6 away from the
+#: kinks at the states (measured in tests/healing/test_bands.py).
+_COUPLED_RATIO = 1.25
+#: Longest healing time the coupled bands follow, s (as the coupled prediction).
+_COUPLED_T_MAX = 1e10
+
+
+@dataclass(frozen=True)
+class CoupledUncertainty:
+    """The uncertain inputs of the coupled prediction (issue 11 §1.4): every material state's
+    :class:`MaterialUncertainty` (the card's own, then each annealed state's, measured on
+    films of their own and so independent) and the solvent escape rate A(T) of Eq. 14, whose
+    correlated pair (ln A(T_ref), Q_A) maps each anneal's hours to its state X_k and drives
+    X(t) along the history.
+    """
+
+    states: tuple[MaterialUncertainty, ...]
+    anneals: tuple[tuple[float, float], ...]   # (hours, K) of each annealed state
+    rate: MaterialUncertainty                  # names ("ln_A_ref", "Q_A"); sign −1
+    offsets: tuple[int, ...]
+
+    @classmethod
+    def from_card(cls, card: dict) -> CoupledUncertainty:
+        """The card's states and its ``/solvent/rate`` group, with their uncertainties.
+
+        Raises
+        ------
+        UsageError
+            Without annealed states or solvent kinetics, or where a quantity has no stderr.
+        """
+        states = card.get("annealed") or []
+        if not states:
+            raise UsageError("the card holds no annealed states (plgafit card --annealed)")
+        g = card.get("solvent", {}).get("rate")
+        if g is None:
+            raise UsageError("the card lacks 'rate': the coupled bands need /solvent/rate")
+        mus = [MaterialUncertainty.from_card(card)]
+        for k, s in enumerate(states):
+            try:
+                mus.append(MaterialUncertainty.from_card(
+                    {"surface": s.get("surface", {}), "viscoelastic": s.get("viscoelastic", {})}))
+            except UsageError as exc:
+                raise UsageError(f"/annealed/{k}: {exc}") from None
+        if g.get("ln_at_T_ref_stderr") is None or g["Q"].get("stderr") is None:
+            raise UsageError("/solvent/rate has no stderr: no band can be stated")
+        sd = np.array([g["ln_at_T_ref_stderr"] / coverage_factor(g["at_T_ref"].get("dof")),
+                       _unscaled(g["Q"], "/solvent/rate/Q")])
+        r = g.get("correlation") or 0.0
+        cov = np.diag(sd**2)
+        cov[0, 1] = cov[1, 0] = r * sd[0] * sd[1]
+        rate = MaterialUncertainty(("ln_A_ref", "Q_A"),
+                                   np.array([math.log(g["at_T_ref"]["value"]), g["Q"]["value"]]),
+                                   cov, (((0, 1), g["Q"].get("dof")),),
+                                   T_ref_m=g["T_ref"]["value"])
+        offsets = tuple(itertools.accumulate([0] + [m.mean.size for m in mus]))
+        return cls(tuple(mus), tuple((float(s["hours"]), float(s["temperature"]["value"]))
+                                     for s in states), rate, offsets)
+
+    @property
+    def mean(self) -> np.ndarray:
+        """Every state's parameters in order, then (ln A(T_ref), Q_A)."""
+        return np.concatenate([m.mean for m in (*self.states, self.rate)])
+
+    def blocks(self):
+        """(parameter indices, covariance, dof) of each independent block of :attr:`mean`."""
+        for m, off in zip((*self.states, self.rate), self.offsets, strict=True):
+            for idx, dof in m.blocks:
+                idx = list(idx)
+                yield [off + i for i in idx], m.cov[np.ix_(idx, idx)], dof
+
+    def draws(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        """``n`` draws of :attr:`mean`, every block from its Student t, less the draws with a
+        γ or a modulus at or below 0."""
+        parts, keep = [], np.ones(n, dtype=bool)
+        for m in (*self.states, self.rate):
+            d = m.draws(n, rng)
+            cols = [m._index(x) for x in ("gamma", "E_r", "E_s") if x in m.names]
+            keep &= np.all(d[:, cols] > 0, axis=1) if cols else True
+            parts.append(d)
+        return np.concatenate(parts, axis=1)[keep]
+
+    def _ln_A(self, p: np.ndarray, T) -> np.ndarray:
+        """ln A(T), A in 1/s, for parameter rows ``p`` (d, P): at shared temperatures ``T``
+        (u,), shape (d, u); at each row's own temperatures (d, m), shape (d, m)."""
+        q = p[:, self.offsets[-1]:]
+        T = np.asarray(T, dtype=float)
+        T = T if T.ndim == 2 else np.atleast_1d(T)[None, :]
+        return ln_tau(T, -q[:, 1:2], q[:, 0:1], self.rate.T_ref_m)
+
+    def _states(self, p: np.ndarray):
+        """Each row's states ordered by X: X_k (d, K), γ_k (d, K) and the order."""
+        d = p.shape[0]
+        Xk = np.stack([np.zeros(d)] + [-np.expm1(-np.exp(self._ln_A(p, T_a)[:, 0]) * 3600.0 * h)
+                                       for h, T_a in self.anneals], axis=1)
+        order = np.argsort(Xk, axis=1)
+        gam = np.stack([p[:, off] for off in self.offsets[:-1]], axis=1)
+        return (np.take_along_axis(Xk, order, axis=1), np.take_along_axis(gam, order, axis=1),
+                order)
+
+    def _ln_mu(self, p: np.ndarray, T, order) -> np.ndarray:
+        """ln μ_k(T), μ in Pa s, of every state in each row's X order: (d, K, u) at shared
+        ``T`` (u,), (d, K, m) at each row's own (d, m)."""
+        ln_mu = np.stack([m.ln_t_shift(p[:, off:off + m.mean.size], T)
+                          + np.log(p[:, off])[:, None]
+                          for m, off in zip(self.states, self.offsets[:-1], strict=True)], axis=1)
+        return np.take_along_axis(ln_mu, order[:, :, None], axis=1)
+
+    @staticmethod
+    def _interval(Xk: np.ndarray, gam: np.ndarray, X: np.ndarray):
+        """The interval k of each X (d, m) between the row's states, its weight w there and
+        γ interpolated linearly in X; beyond the last state X is held there
+        (:class:`~plgafit.healing.annealing.AnnealedMaterial`)."""
+        Xc = np.clip(X, Xk[:, :1], Xk[:, -1:])
+        k = np.zeros(X.shape, dtype=np.intp)
+        for j in range(1, Xk.shape[1] - 1):
+            k += Xc >= Xk[:, j:j + 1]
+        # per interval: its start, 1/width, γ at its start and γ's rise, by flat index
+        flat = k + (Xk.shape[1] - 1) * np.arange(X.shape[0])[:, None]
+        width = np.diff(Xk, axis=1)
+        # two states a draw puts at the same X (both anneals saturated): the later one holds
+        inv = np.divide(1.0, width, out=np.zeros_like(width), where=width > 0)
+        w = (Xc - np.take(Xk[:, :-1], flat)) * np.take(inv, flat)
+        return k, w, np.take(gam[:, :-1], flat) + np.take(np.diff(gam, axis=1), flat) * w
+
+    @staticmethod
+    def _solvent_partial(ln_A_a, ln_A, dt):
+        """∫ A dt over dt from a, A exponential in t between ln A(a) and ln A (exact for a
+        hold)."""
+        dln = ln_A - ln_A_a
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.exp(ln_A_a) * np.where(np.abs(dln) > 1e-12, np.expm1(dln) / dln, 1.0) * dt
+
+    def _ln_rate_at(self, p, states, t, t_a, S_a, history) -> np.ndarray:
+        """ln(γ/μ) at each row's own times ``t`` (d, m), inside the piece starting at t_a (d,)
+        where ∫A dt is S_a (d,)."""
+        Xk, gam, order = states
+        T = history.temperature(t)
+        ln_A = self._ln_A(p, T)
+        ln_A_a = self._ln_A(p, history.temperature(t_a)[:, None])
+        X = -np.expm1(-(S_a[:, None] + self._solvent_partial(ln_A_a, ln_A, t - t_a[:, None])))
+        k, w, g = self._interval(Xk, gam, X)
+        ln_mu = self._ln_mu(p, T, order)
+        mu_lo = np.take_along_axis(ln_mu, k[:, None], axis=1)[:, 0]
+        mu_hi = np.take_along_axis(ln_mu, k[:, None] + 1, axis=1)[:, 0]
+        return np.log(g) - (mu_lo + (mu_hi - mu_lo) * w)
+
+    def times(self, p: np.ndarray, xi, history) -> np.ndarray:
+        """Each parameter row's coupled time (s) to each ξ_f, shape (rows, fractions).
+
+        ξ(t) = ∫ γ(X)/μ(T, X) dt (Eq. 5's reduced time along the coupled state) for all rows
+        at once: geometric time pieces (ratio 1.25 from 1e-3 s, cut at the history's
+        breakpoints and every 0.25 K of a ramp), 8-point Gauss-Legendre in each, with
+        X(t) = 1 − exp(−∫A dt) and ∫A dt exact for A exponential in t within a piece. The
+        pieces are taken a few at a time until every row has reached the last target. A
+        target is bracketed by its piece, started with ln(γ/μ) linear in t there, and refined
+        by Newton steps on the 8-point ξ of the piece's part. The kinks where a row's X
+        passes a state fall inside pieces (they differ from row to row); the error this
+        leaves, against :meth:`~plgafit.healing.annealing.AnnealedMaterial.time_at`, is
+        measured in tests/healing/test_bands.py.
+        """
+        xi = np.atleast_1d(np.asarray(xi, dtype=float))
+        a, b = _coupled_pieces(history)
+        out = np.empty((p.shape[0], xi.size))
+        # rows a block at a time: a block's arrays hold under 4e6 numbers
+        size = max(1, int(4e6 // (10 * _PIECES_AT_ONCE)))
+        for i in range(0, p.shape[0], size):
+            out[i:i + size] = self._block_times(p[i:i + size], xi, a, b, history)
+        return out
+
+    def _block_times(self, p, xi, a_all, b_all, history) -> np.ndarray:
+        d = p.shape[0]
+        states = self._states(p)
+        Xk, gam, order = states
+        gx, gw = _GL8
+        r = np.arange(d)
+        out = np.full((d, xi.size), np.nan)
+        S_end, cum_end = np.zeros(d), np.zeros(d)
+        for c in range(0, a_all.size, _PIECES_AT_ONCE):
+            a, b = a_all[c:c + _PIECES_AT_ONCE], b_all[c:c + _PIECES_AT_ONCE]
+            P, half = a.size, 0.5 * (b - a)
+            # per piece: its start, the 8 nodes and its end (the ends carry no weight)
+            tp = np.concatenate([a[:, None], 0.5 * (a + b)[:, None] + half[:, None] * gx,
+                                 b[:, None]], axis=1)                              # (P, 10)
+            wp = np.concatenate([np.zeros((P, 1)), half[:, None] * gw, np.zeros((P, 1))],
+                                axis=1)
+            T_u, inv = np.unique(history.temperature(tp), return_inverse=True)
+            inv = inv.ravel()
+            # ∫A dt to every point, piece by piece
+            ln_A = self._ln_A(p, T_u)[:, inv].reshape(d, P, -1)
+            part = self._solvent_partial(ln_A[:, :, :1], ln_A, tp - tp[:, :1])
+            S0 = S_end[:, None] + np.concatenate(
+                [np.zeros((d, 1)), np.cumsum(part[:, :, -1], axis=1)[:, :-1]], axis=1)
+            X = -np.expm1(-(S0[:, :, None] + part)).reshape(d, -1)
+            k, w, g = self._interval(Xk, gam, X)
+            ln_mu = self._ln_mu(p, T_u, order)                                     # (d, K, u)
+            mu_lo, mu_hi = ln_mu[r[:, None], k, inv[None, :]], ln_mu[r[:, None], k + 1, inv]
+            ln_r = (np.log(g) - (mu_lo + (mu_hi - mu_lo) * w)).reshape(d, P, -1)
+            cum = cum_end[:, None] + np.cumsum(np.einsum("dpk,pk->dp", np.exp(ln_r), wp), axis=1)
+            for j, x in enumerate(xi):
+                rows = np.flatnonzero(np.isnan(out[:, j]) & (cum[:, -1] >= x))
+                if rows.size:
+                    out[rows, j] = self._solve_in_piece(
+                        p[rows], _subset(states, rows), x, cum[rows], cum_end[rows],
+                        ln_r[rows], tp, S0[rows], history)
+            S_end, cum_end = S0[:, -1] + part[:, -1, -1], cum[:, -1]
+            if not np.isnan(out).any():
+                return out
+        # a draw slower than _COUPLED_T_MAX (a tail of Student t draws): beyond every band
+        # that it does not decide (coupled_time_bands refuses a band it would)
+        return np.where(np.isnan(out), np.inf, out)
+
+    def _solve_in_piece(self, p, states, x, cum, cum_before, ln_r, tp, S0, history):
+        """The time each row's ξ reaches ``x`` inside the chunk where it does."""
+        gx, gw = _GL8
+        r = np.arange(p.shape[0])
+        kp = np.argmax(cum >= x, axis=1)
+        prev = np.where(kp > 0, cum[r, np.maximum(kp - 1, 0)], cum_before)
+        t0, t1 = tp[kp, 0], tp[kp, -1]
+        ln_ra, ln_rb = ln_r[r, kp, 0], ln_r[r, kp, -1]
+        need = x - prev
+        beta = (ln_rb - ln_ra) / (t1 - t0)
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            s = t0 + np.where(np.abs(beta * (t1 - t0)) > 1e-9,
+                              np.log1p(beta * need / np.exp(ln_ra)) / beta,
+                              need / np.exp(ln_ra))
+        s = np.clip(np.nan_to_num(s, nan=t1), t0, t1)
+        for _ in range(_NEWTON_STEPS):
+            # ξ over [t0, s] by 8-point Gauss-Legendre, and the rate at s
+            h = 0.5 * (s - t0)
+            nodes = np.concatenate([(t0 + h)[:, None] + h[:, None] * gx, s[:, None]], axis=1)
+            lr = self._ln_rate_at(p, states, nodes, t0, S0[r, kp], history)
+            F = h * (np.exp(lr[:, :-1]) @ gw) - need
+            s = np.clip(s - F / np.exp(lr[:, -1]), t0, t1)
+        return s
+
+
+def _subset(states, rows):
+    return tuple(s[rows] for s in states)
+
+
+#: Time pieces of the coupled quadrature evaluated at once.
+_PIECES_AT_ONCE = 16
+#: Newton steps that refine each coupled time inside its piece (from a start within ~1e-3).
+_NEWTON_STEPS = 3
+
+
+def _coupled_pieces(history) -> tuple[np.ndarray, np.ndarray]:
+    """Starts and ends (s) of the coupled quadrature's pieces, up to :data:`_COUPLED_T_MAX`."""
+    t = np.asarray(history.times, dtype=float)
+    T = np.asarray(history.temperatures, dtype=float)
+    n = math.ceil(math.log(_COUPLED_T_MAX / 1e-3) / math.log(_COUPLED_RATIO))
+    cuts = [np.r_[0.0, 1e-3 * _COUPLED_RATIO ** np.arange(n + 1)], t]
+    for a, b, Ta, Tb in zip(t[:-1], t[1:], T[:-1], T[1:], strict=True):
+        if b > a and Tb != Ta:
+            cuts.append(np.linspace(a, b, max(2, math.ceil(abs(Tb - Ta) / _PIECE_K) + 1)))
+    edges = np.unique(np.concatenate(cuts))
+    return edges[:-1], edges[1:]
+
+
+def coupled_time_bands(card: dict, xi, history, *, method: str = "mc", n: int = 10_000,
+                       seed: int | None = 0, bands=BANDS) -> dict:
+    """Median and central bands of the coupled healing times (``--annealing coupled``).
+
+    Every draw of :class:`CoupledUncertainty` (all material states and the solvent kinetics)
+    is integrated along the history by :meth:`CoupledUncertainty.times`: in the coupled mode
+    the material does not only rescale time, because X(t) and the states' X_k move with the
+    draw of A. ``method="linear"`` propagates to first order with the gradient of ln t_f taken
+    by central differences of the same quadrature (steps of 1e-3 standard errors).
+
+    Parameters and returns as :func:`history_time_bands`.
+    """
+    bands = _request(method, bands, n, 1_000_000)
+    model = CoupledUncertainty.from_card(card)
+    xi = np.atleast_1d(np.asarray(xi, dtype=float))
+    low, high = {}, {}
+    if method == "mc":
+        draws = model.draws(n, np.random.default_rng(seed))
+        ln_t = np.log(model.times(draws, xi, history))
+        med, lo, hi = _quantiles(ln_t, bands)
+        if not all(np.all(np.isfinite(q)) for q in (med, *hi.values())):
+            slow = float(np.mean(~np.isfinite(ln_t)))
+            raise HealingError(f"{100 * slow:.2g} % of the draws take longer than "
+                               f"{_COUPLED_T_MAX:.0e} s to heal: a band this wide states "
+                               "nothing; ask a narrower band or a higher temperature")
+        median = np.exp(med)
+        for b in bands:
+            low[b], high[b] = np.exp(lo[b]), np.exp(hi[b])
+        n = int(draws.shape[0])
+    else:
+        x0 = model.mean
+        blocks = list(model.blocks())
+        cols = [i for idx, _, _ in blocks for i in idx]
+        h = np.zeros(x0.size)
+        for idx, cov, _ in blocks:
+            h[idx] = 1e-3 * np.sqrt(np.diag(cov))
+        rows = [x0]
+        for i in cols:
+            e = np.zeros(x0.size)
+            e[i] = h[i]
+            rows += [x0 + e, x0 - e]
+        ln_t = np.log(model.times(np.asarray(rows), xi, history))
+        median = np.exp(ln_t[0])
+        grad = np.zeros((xi.size, x0.size))
+        for j, i in enumerate(cols):
+            if h[i] > 0:
+                grad[:, i] = (ln_t[1 + 2 * j] - ln_t[2 + 2 * j]) / (2 * h[i])
+        parts = [(np.einsum("fi,ij,fj->f", grad[:, idx], cov, grad[:, idx]), dof)
+                 for idx, cov, dof in blocks]
+        var = sum(v for v, _ in parts)
+        denom = sum(v * v / d for v, d in parts if d is not None and math.isfinite(d))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            nu = np.where(denom > 0, var * var / np.where(denom > 0, denom, 1.0), np.inf)
+        for b in bands:
+            k = _t_quantile(nu, 0.5 + b / 200.0)
+            low[b], high[b] = median * np.exp(-k * np.sqrt(var)), median * np.exp(k * np.sqrt(var))
+    return {"method": method, "n": n if method == "mc" else None, "bands": list(bands),
+            "median_s": median.tolist(),
+            "low_s": {f"{b:g}": low[b].tolist() for b in bands},
+            "high_s": {f"{b:g}": high[b].tolist() for b in bands}}
