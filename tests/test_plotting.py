@@ -55,7 +55,8 @@ def test_figure_titles_are_words_not_ids_or_paths(example):
             fig = plot_fit(name, f)
             if fig is None:
                 continue
-            title = fig.axes[0].get_title()
+            title = fig.axes[0].get_title() or fig.get_suptitle()
+            assert title, name  # every figure has a title
             # no folder path, no fit id such as "tga_arrhenius"; a file's own name may appear
             assert str(EXAMPLE) not in title and "plga-dry/" not in title, title
             assert not any(k in title for k in fits if "_" in k), title

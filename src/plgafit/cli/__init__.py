@@ -45,7 +45,7 @@ FIT_KINDS = {
 def _inputs(args) -> list[str]:
     """The files and folders a command reads: no output may replace one of them."""
     out: list[str] = []
-    for name in ("paths", "card", "history"):
+    for name in ("paths", "card", "history", "data"):
         value = getattr(args, name, None)
         if value:
             out += value if isinstance(value, list) else [value]
@@ -168,6 +168,18 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     sv = _command(sub, only, "validate-card", help="check a material card against its schema")
     sv.add_argument("card", metavar="CARD")
     sv.set_defaults(func="validate")
+    sr = _command(sub, only, "report", help="write the lab report of a card: one self-contained "
+                  "HTML page (and its tables as CSV and Excel)")
+    sr.add_argument("card", metavar="CARD")
+    sr.add_argument("-o", "--output", required=True, metavar="FILE",
+                    help="the HTML page to write")
+    sr.add_argument("--tables", metavar="DIR",
+                    help="also write every table as CSV and all of them in DIR/tables.xlsx")
+    sr.add_argument("--data", metavar="DIR",
+                    help="where to look for the card's input files when they are not where the "
+                    "card recorded them, nor beside it (their sha256 must match the card's)")
+    sr.add_argument("--seed", type=int, default=0, help="Monte Carlo seed of the bands (0)")
+    sr.set_defaults(func="report")
     se = _command(sub, only, "export-prony", help="write the card's Prony series for an FE code")
     se.add_argument("card", metavar="CARD")
     se.add_argument("--format", required=True, choices=EXPORT_FORMATS)

@@ -440,6 +440,17 @@ def cmd_fit_healing(args) -> int:
     return 0 if fit.success else 1
 
 
+def cmd_report(args) -> int:
+    from plgafit.card import load_card
+    from plgafit.pipeline.html_report import write_report
+
+    card = load_card(args.card)
+    written = write_report(card, args.card, args.output, tables=args.tables,
+                           data_root=args.data, seed=args.seed)
+    sys.stdout.write("wrote " + ", ".join(map(str, written)) + "\n")
+    return 0
+
+
 def cmd_heal(args) -> int:
     from plgafit.healing import TemperatureHistory, heal
 
@@ -497,8 +508,8 @@ def cmd_heal(args) -> int:
     if bar is not None:
         bar.close()
     if args.band:
-        _add_bands(args, _band_material(card, mode, annealed) if annealed else card, runs,
-                   results, out, coupled=mode == "coupled")
+        material = annealed.fully_annealed(card) if mode == "full" else card
+        _add_bands(args, material, runs, results, out, coupled=mode == "coupled")
     if args.plot:
         from plgafit.atomic import check_output
         from plgafit.plotting import healing_figure_png
@@ -532,22 +543,6 @@ def _annealing(args, card: dict | None):
         return "none", None
     mode = args.annealing or "coupled"
     return mode, AnnealedMaterial.from_card(card)
-
-
-def _band_material(card: dict, mode: str, annealed) -> dict:
-    """The material whose uncertainties make the bands: the card, or for ``--annealing full``
-    its last annealed state (the one of highest X), as a card of its two sections."""
-    if mode != "full":
-        return card
-    import warnings
-
-    from plgafit.errors import ExtrapolationWarning
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ExtrapolationWarning)  # the anneal temperature
-        last = max(card["annealed"], key=lambda s: annealed.kinetics.state_of_anneal(
-            s["hours"], s["temperature"]["value"]))
-    return {"surface": last.get("surface", {}), "viscoelastic": last.get("viscoelastic", {})}
 
 
 def _apply_annealing(entry: dict, mode: str, annealed, law, history, res) -> None:

@@ -28,7 +28,7 @@ from plgafit.errors import ExtrapolationWarning, HealingError, UsageError
 from plgafit.healing.history import LN_VISCOSITY_MAX, FlowLaw, TemperatureHistory
 from plgafit.models.arrhenius import ln_tau
 
-__all__ = ["AnnealedMaterial", "SolventKinetics"]
+__all__ = ["AnnealedMaterial", "SolventKinetics", "state_label"]
 
 
 @dataclass(frozen=True)
@@ -156,7 +156,7 @@ class AnnealedMaterial:
         kinetics = SolventKinetics.from_card(card)
         rows = [(0.0, FlowLaw.from_card(card), "unannealed", _tg(card))]
         for s in states:
-            where = f"{s['hours']:g} h at {s['temperature']['value'] - ZERO_CELSIUS:g} °C"
+            where = state_label(s)
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", ExtrapolationWarning)  # the anneal T
                 X = kinetics.state_of_anneal(s["hours"], s["temperature"]["value"])
@@ -176,6 +176,13 @@ class AnnealedMaterial:
         if mode not in ("none", "full"):
             raise UsageError(f"a fixed law is 'none' or 'full', not {mode!r}")
         return self.laws[0] if mode == "none" else self.laws[-1]
+
+    def fully_annealed(self, card: dict) -> dict:
+        """The card's state of highest X (``--annealing full``), as a card of its two
+        sections: the material whose own uncertainties make the bands of that mode."""
+        state = next(s for s in card["annealed"] if state_label(s) == self.labels[-1])
+        return {"surface": state.get("surface", {}),
+                "viscoelastic": state.get("viscoelastic", {})}
 
     def ln_rate(self, T, X) -> np.ndarray:
         """ln(γ(X)/μ(T, X)), γ/μ in m/s: ln μ and γ linear in X between the states."""
@@ -250,6 +257,11 @@ class AnnealedMaterial:
                                        a, edges[k + 1], xtol=1e-12, rtol=1e-13)
                 j += 1
         return out
+
+
+def state_label(state: dict) -> str:
+    """``0.5 h at 65 °C``: an annealed state of a card, in words."""
+    return f"{state['hours']:g} h at {state['temperature']['value'] - ZERO_CELSIUS:g} °C"
 
 
 def _tg(section: dict) -> float | None:

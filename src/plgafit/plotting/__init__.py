@@ -14,9 +14,10 @@ import numpy as np
 from plgafit.constants import ZERO_CELSIUS
 from plgafit.models.arrhenius import ln_tau
 
-__all__ = ["figure_png", "fit_figures", "healing_figure_png", "plot_arrhenius",
-           "plot_contact_angle", "plot_fit", "plot_loss_peaks", "plot_relaxation", "plot_solvent",
-           "plot_temperature_sweep", "save_fit_figures"]
+__all__ = ["HEALING_BANDS_CAPTION", "figure_png", "fit_figures", "healing_figure_png",
+           "plot_arrhenius", "plot_contact_angle", "plot_fit", "plot_healing_bands",
+           "plot_loss_peaks", "plot_relaxation", "plot_solvent", "plot_temperature_sweep",
+           "report_figures", "save_fit_figures"]
 
 
 def figure_png(fig) -> bytes:
@@ -43,6 +44,13 @@ def _figure(residuals: bool = True):
     return fig, top, bottom
 
 
+def _celsius_axis(ax) -> None:
+    """A top axis in °C over an axis of 1000/T [1/K]."""
+    top = ax.secondary_xaxis("top", functions=(lambda u: 1e3 / np.asarray(u) - ZERO_CELSIUS,
+                                               lambda c: 1e3 / (np.asarray(c) + ZERO_CELSIUS)))
+    top.set_xlabel("T [°C]")
+
+
 def plot_arrhenius(fit, *, title: str | None = None):
     """ln y against 1000/T with the centred fit; residuals of ln y below."""
     pts = fit.details["points"]
@@ -58,7 +66,9 @@ def plot_arrhenius(fit, *, title: str | None = None):
             label=f"Q = {Q / 1e3:.4g} kJ/mol")
     ax.set_ylabel(f"ln {fit.details.get('name', 'y')} [{fit.details.get('unit', '')}]")
     ax.legend()
-    ax.set_title(title or f"Arrhenius: {fit.details.get('name', '')}")
+    # the figure's title: the top axis in °C takes the axes' own title place
+    fig.suptitle(title or f"Arrhenius: {fit.details.get('name', '')}", fontsize="medium")
+    _celsius_axis(ax)
     rax.plot(x, np.log(y) - ln_tau(T, sign * Q, ln_ref, T_ref), "o")
     rax.set_xlabel("1000/T [1/K]")
     rax.set_ylabel("residual")
@@ -100,11 +110,9 @@ def plot_healing_fit(fit):
         ax.fill_between(xs, line - 2 * sd, line + 2 * sd, alpha=0.25,
                         label="± 2 stderr of the fitted law")
     ax.set_ylabel("ln(γ/μ) [ln m/s]")
-    ax.set_title("Healing rate against temperature (fit-healing)")
+    fig.suptitle("Healing rate against temperature (fit-healing)", fontsize="medium")
     ax.legend(fontsize="small")
-    top = ax.secondary_xaxis("top", functions=(lambda u: 1e3 / np.asarray(u) - ZERO_CELSIUS,
-                                               lambda c: 1e3 / (np.asarray(c) + ZERO_CELSIUS)))
-    top.set_xlabel("T [°C]")
+    _celsius_axis(ax)
     rax.plot(x, ln_y - at, "o")
     rax.set_xlabel("1000/T [1/K]")
     rax.set_ylabel("residual")
@@ -350,3 +358,105 @@ def save_fit_figures(fits: dict, folder: str | Path) -> list[Path]:
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     return write_all_atomic((folder / name, png) for name, png in figures)
+
+
+#: What the healing figure of the report shows, for its caption.
+HEALING_BANDS_CAPTION = (
+    "The time for the pore of the paper's Fig. 9 to heal 85 % (its depth down to 0.15 b0), "
+    "against the hold temperature, on a log axis. Lines: the card's own values; dark bands: "
+    "the central 68 % of the Monte Carlo draws of the card's correlated uncertainties; light "
+    "bands: the central 95 %. With annealed states: 'none' is the film as made, 'full' the "
+    "longest anneal's state held throughout, 'coupled' the state following the solvent lost "
+    "along the hold (Eq. 14).")
+
+_MODE_LABELS = {"none": "as made (no annealing)", "full": "fully annealed",
+                "coupled": "coupled: annealing during the hold"}
+
+
+def plot_healing_bands(table):
+    """t85 against T (°C) with the 68 % and 95 % bands, one colour per annealing mode
+    (a table of :func:`plgafit.pipeline.html_report.healing_table`)."""
+    fig, ax, _ = _figure(residuals=False)
+    for i, (mode, rows) in enumerate(table.groupby("annealing", sort=False)):
+        T = rows["T [°C]"].to_numpy()
+        color = f"C{i}"
+        ax.fill_between(T, rows["95 % band from [h]"], rows["95 % band to [h]"], color=color,
+                        alpha=0.15, lw=0)
+        ax.fill_between(T, rows["68 % band from [h]"], rows["68 % band to [h]"], color=color,
+                        alpha=0.35, lw=0)
+        ax.plot(T, rows["t85, card values [h]"], "o-", color=color, ms=4,
+                label=_MODE_LABELS.get(mode, mode))
+    ax.fill_between([], [], [], color="0.4", alpha=0.35, lw=0, label="68 % band")
+    ax.fill_between([], [], [], color="0.4", alpha=0.15, lw=0, label="95 % band")
+    ax.set_yscale("log")
+    ax.set_xlabel("hold temperature [°C]")
+    ax.set_ylabel("time to 85 % healing [h]")
+    ax.set_title("Time to heal the Fig. 9 pore 85 %, with its uncertainty")
+    ax.grid(True, which="both", lw=0.3, color="0.85")
+    ax.legend(fontsize="small")
+    return fig
+
+
+#: Captions of the report's fit figures, by the name of the fit in the card.
+_CAPTIONS = {
+    "stress_relaxation": (
+        "Stress relaxation, each temperature's fitted window after the SLS drop: ln E against "
+        "t/τ_m, where Eq. 3 is a straight line of slope −1 (points: data; lines: the fit). "
+        "Below: the residuals of ln E."),
+    "stress_relaxation_arrhenius": (
+        "τ_m of each temperature (points) and the Arrhenius law fitted to them (line, Eq. 2), "
+        "against 1000/T with °C on the top axis. Below: the residuals of ln τ_m."),
+    "dma_temperature_sweep": (
+        "DMA temperature sweeps: E′ (solid) and E″ (dashed) of each specimen, and tan δ below; "
+        "the vertical lines are the three Tg of ASTM E1640 (dotted lines: the onset tangents)."),
+    "dma_frequency_sweep": (
+        "τ_s from the loss peaks (points) and its Arrhenius law (line), against 1000/T with °C "
+        "on the top axis. Below: the residuals of ln τ_s."),
+    "loss_peaks": (
+        "The loss modulus near each frequency sweep's peak (points) and the SLS peak fitted to "
+        "it (lines, Eq. 12b). Below: the residuals of ln E″."),
+    "contact_angle": (
+        "Every water drop (grey), each film's mean ± the SD of its drops, and the pooled mean "
+        "with its ± 2 stderr band, from which γ follows by Berthelot (Eq. 10)."),
+    "tga": (
+        "Isothermal TGA hold: the mass lost (points) in the fitted first hour and Eq. 14 "
+        "(line). Below: the residuals."),
+    "tga_arrhenius": (
+        "The solvent escape rate A of each hold (points) and its Arrhenius law (line), against "
+        "1000/T with °C on the top axis. Below: the residuals of ln A."),
+}
+_TITLES = {"stress_relaxation": "Stress relaxation windows",
+           "stress_relaxation_arrhenius": "Arrhenius law of tau_m",
+           "dma_temperature_sweep": "DMA temperature sweeps and Tg",
+           "dma_frequency_sweep": "Arrhenius law of tau_s", "loss_peaks": "Loss peaks",
+           "contact_angle": "Water contact angles", "tga": "Solvent escape",
+           "tga_arrhenius": "Arrhenius law of the solvent escape rate"}
+
+
+def report_figures(fits: dict) -> list[tuple[str, str, bytes]]:
+    """(title, caption, PNG) of every fit's figure, for the report: :func:`fit_figures`'s, and
+    the Arrhenius law of τ_m, which lives inside the relaxation fit."""
+    from types import SimpleNamespace
+
+    out = []
+    for name, fit in fits.items():
+        items = fit if isinstance(fit, list) else [fit]
+        for f in items:
+            figs = [(name, plot_fit(name, f))]
+            if name == "stress_relaxation":
+                arr = f.details["arrhenius"]
+                figs.append(("stress_relaxation_arrhenius", plot_arrhenius(
+                    SimpleNamespace(values=arr["values"], details=arr["details"]),
+                    title="tau_m of the stress relaxation (Arrhenius, Eq. 2)")))
+            peaks = getattr(f, "details", {}).get("loss_peaks")
+            if peaks:
+                figs.append(("loss_peaks", plot_loss_peaks(peaks)))
+            for key, fig in figs:
+                if fig is None:
+                    continue
+                title = _TITLES.get(key, key)
+                if key == "tga":
+                    where = Path(f.details.get("source_path") or "").name
+                    title += f": {where}" if where else ""
+                out.append((title, _CAPTIONS.get(key, ""), figure_png(fig)))
+    return out
