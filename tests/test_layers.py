@@ -23,6 +23,7 @@ LAYERS = [
     {"io", "models", "card"},
     {"fitting", "export", "healing", "synth"},
     {"pipeline", "plotting"},
+    {"report"},
     {"cli"},
     {"__main__"},
 ]

@@ -442,7 +442,7 @@ def cmd_fit_healing(args) -> int:
 
 def cmd_report(args) -> int:
     from plgafit.card import load_card
-    from plgafit.pipeline.html_report import write_report
+    from plgafit.report import write_report
 
     card = load_card(args.card)
     written = write_report(card, args.card, args.output, tables=args.tables,

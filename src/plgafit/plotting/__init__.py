@@ -375,7 +375,7 @@ _MODE_LABELS = {"none": "as made (no annealing)", "full": "fully annealed",
 
 def plot_healing_bands(table):
     """t85 against T (°C) with the 68 % and 95 % bands, one colour per annealing mode
-    (a table of :func:`plgafit.pipeline.html_report.healing_table`)."""
+    (a table of :func:`plgafit.report.healing_table`)."""
     fig, ax, _ = _figure(residuals=False)
     for i, (mode, rows) in enumerate(table.groupby("annealing", sort=False)):
         T = rows["T [°C]"].to_numpy()
