@@ -141,3 +141,42 @@ def test_the_healing_figure_draws_each_band_where_its_time_is(tmp_path, capsys):
             assert ends in bars
     assert "95 % bands" in ax.get_legend().get_title().get_text()
     assert (tmp_path / "h.png").stat().st_size > 0
+
+
+def _points_under_legends(fig) -> list[str]:
+    """The data points (markers and line vertices, in display coordinates) that a legend of
+    the figure covers."""
+    fig.canvas.draw()
+    hidden = []
+    for ax in fig.axes:
+        legend = ax.get_legend()
+        if legend is None:
+            continue
+        box = legend.get_window_extent()
+        for line in ax.get_lines():
+            xy = line.get_xydata()
+            if xy.size == 0 or line.get_transform() != ax.transData or line.get_linestyle() == ":":
+                continue  # guides (axhline/axvline, dotted tangents) may pass under a legend
+            pts = ax.transData.transform(xy)
+            inside = ((pts[:, 0] > box.x0) & (pts[:, 0] < box.x1) & (pts[:, 1] > box.y0)
+                      & (pts[:, 1] < box.y1))
+            if inside.any():
+                hidden.append(f"{ax.get_title() or fig.get_suptitle()}: {line.get_label()} "
+                              f"({int(inside.sum())} points)")
+    return hidden
+
+
+def test_no_legend_hides_data_in_the_report_figures(example):
+    """Issue 11 §5: legends that hide no data, in every fit figure and the healing figure."""
+    from plgafit.plotting import plot_fit, plot_healing_bands, plot_loss_peaks
+    from plgafit.report import healing_table
+
+    card, fits = example
+    figs = [plot_fit(name, f) for name, fit in fits.items()
+            for f in (fit if isinstance(fit, list) else [fit])]
+    figs.append(plot_loss_peaks(fits["dma_frequency_sweep"].details["loss_peaks"]))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", PlgafitWarning)  # 70 °C lies beyond the fitted laws
+        figs.append(plot_healing_bands(healing_table(card)[0]))
+    hidden = [h for fig in figs if fig is not None for h in _points_under_legends(fig)]
+    assert hidden == []

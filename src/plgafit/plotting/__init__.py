@@ -160,7 +160,8 @@ def plot_contact_angle(fit):
     ax.set_ylabel("water contact angle [deg]")
     ax.set_title(f"Water contact angle: gamma = {1e3 * fit.values['gamma']:.3g} mN/m "
                  "(Berthelot, Eq. 10)")
-    ax.legend(fontsize="small", loc="best")
+    # below the axes: the drops spread over the whole height of the panel
+    ax.legend(fontsize="small", loc="upper center", bbox_to_anchor=(0.5, -0.1), ncols=2)
     return fig
 
 
