@@ -48,6 +48,8 @@ BENCHMARKS = {
                                "every healing level: wall time against error"),
     "healing_bands": ("healing_bands.py", [], ["--quick"],
                       "uncertainty bands on healing times: Monte Carlo against first order"),
+    "report": ("report.py", [], ["--quick"],
+               "plgafit report on the annealed card: where the time goes"),
     "peer_pyvisco": ("peer_pyvisco.py", [], ["--quick"],
                      "plgafit against pyvisco on the same synthetic PLGA data"),
 }
