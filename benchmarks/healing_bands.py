@@ -20,12 +20,12 @@ Run: ``python benchmarks/healing_bands.py [--quick]``.
 from __future__ import annotations
 
 import argparse
-import time
 import warnings
 from pathlib import Path
 
 import numpy as np
 
+from _timing import best_of
 from plgafit.constants import ZERO_CELSIUS
 from plgafit.errors import PlgafitWarning
 from plgafit.healing import TemperatureHistory
@@ -35,16 +35,6 @@ from plgafit.pipeline import Anneal, characterize
 
 ROOT = Path(__file__).resolve().parents[1]
 T = ZERO_CELSIUS + np.arange(40.0, 71.0, 5.0)
-
-
-def _best(fn, repeat: int = 5) -> tuple[float, dict]:
-    """Best wall time of ``fn()`` over ``repeat`` runs, and its (last) result."""
-    best, out = float("inf"), {}
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
 
 
 def main() -> int:
@@ -59,13 +49,13 @@ def main() -> int:
     rows = ["| method | draws | wall time, ms (7 temperatures) | "
             "max error of the 95 % upper edge |", "|---|---|---|---|"]
     for n in (1_000, 10_000, 100_000):
-        s, out = _best(lambda n=n: healing_time_bands(card, [1.0], T, n=n, seed=1))
+        s, out = best_of(lambda n=n: healing_time_bands(card, [1.0], T, n=n, seed=1))
         err = np.max(np.abs(np.array(out["high_s"]["95"])[:, 0] / ref - 1.0))
         rows.append(f"| Monte Carlo | {n:,} | {1e3 * s:.2f} | {err:.2e} |")
-    s, out = _best(lambda: healing_time_bands(card, [1.0], T, method="linear"))
+    s, out = best_of(lambda: healing_time_bands(card, [1.0], T, method="linear"))
     err = np.max(np.abs(np.array(out["high_s"]["95"])[:, 0] / ref - 1.0))
     rows.append(f"| first order (Welch-Satterthwaite) | - | {1e3 * s:.2f} | {err:.2e} |")
-    t10k, _ = _best(lambda: healing_time_bands(card, [1.0], T, n=10_000, seed=1))
+    t10k, _ = best_of(lambda: healing_time_bands(card, [1.0], T, n=10_000, seed=1))
     rows += ["", f"Reference: Monte Carlo with {n_ref:,} draws. Target: 10,000 draws per "
              f"temperature well under 1 s: {1e3 * t10k:.1f} ms for 7 temperatures, "
              f"{'met' if t10k < 0.1 else 'missed'}."]
@@ -91,7 +81,7 @@ def _coupled_table(quick: bool) -> str:
             err = abs(model.times(model.mean[None], xi, h)[0, 0] / material.time_at(h, xi)[0]
                       - 1.0)
             for n in (1_000,) if quick else (1_000, 10_000):
-                s, _ = _best(lambda n=n, h=h: coupled_time_bands(card, xi, h, n=n, seed=1),
+                s, _ = best_of(lambda n=n, h=h: coupled_time_bands(card, xi, h, n=n, seed=1),
                              repeat=2 if quick else 3)
                 rows.append(f"| {T:.0f} °C | {n:,} | {1e3 * s:.0f} | {err:.1e} |")
     return "\n".join(rows)

@@ -12,25 +12,16 @@ from __future__ import annotations
 
 import argparse
 import tempfile
-import time
 import warnings
 from pathlib import Path
 
+from _timing import best_of
 from plgafit.card import write_card
 from plgafit.constants import ZERO_CELSIUS
 from plgafit.errors import PlgafitWarning
 from plgafit.pipeline import Anneal, characterize
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def _best(fn, repeat: int):
-    best, out = float("inf"), None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
 
 
 def main() -> int:
@@ -59,21 +50,21 @@ def main() -> int:
             path = Path(tmp) / "card.json"
             write_card(card, path)
             rows = []
-            t, _ = _best(lambda: (quantity_table(card), fit_tables(card)), repeat)
+            t, _ = best_of(lambda: (quantity_table(card), fit_tables(card)), repeat)
             rows.append(("card quantities and per-temperature tables", t))
-            t, _ = _best(lambda: healing_table(card), repeat)
+            t, _ = best_of(lambda: healing_table(card), repeat)
             rows.append(("t85 at 7 temperatures, 3 modes with bands", t))
-            t, (fits, state_fits, _) = _best(lambda: refit(card, path), repeat)
+            t, (fits, state_fits, _) = best_of(lambda: refit(card, path), repeat)
             n_in = len(card["inputs"]) + sum(len(s["inputs"]) for s in card["annealed"])
             rows.append((f"re-fit of the {1 + len(state_fits)} sections from their {n_in} "
                          "input files", t))
-            t, figs = _best(lambda: [plotting.report_figures(f) for f in (fits, *state_fits)],
+            t, figs = best_of(lambda: [plotting.report_figures(f) for f in (fits, *state_fits)],
                             repeat)
             rows.append((f"{sum(map(len, figs))} fit figures drawn to PNG", t))
-            total, rep = _best(lambda: build_report(card, path), repeat)
-            t, page = _best(lambda: render_html(rep), repeat)
+            total, rep = best_of(lambda: build_report(card, path), repeat)
+            t, page = best_of(lambda: render_html(rep), repeat)
             rows.append(("the HTML page (figures base64)", t))
-            t, _ = _best(lambda: table_files(rep, tmp), repeat)
+            t, _ = best_of(lambda: table_files(rep, tmp), repeat)
             rows.append(("CSV files and the Excel workbook", t))
     print("| phase | wall time, s |")
     print("|---|---|")

@@ -606,7 +606,7 @@ class CoupledUncertainty:
     def times(self, p: np.ndarray, xi, history) -> np.ndarray:
         """Each parameter row's coupled time (s) to each ξ_f, shape (rows, fractions).
 
-        ξ(t) = ∫ γ(X)/μ(T, X) dt (Eq. 5's reduced time along the coupled state) for all rows
+        ξ(t) = ∫ γ(X)/μ(T, X) dt (the reduced time of PHYSICS.md §3 along the coupled state) for all rows
         at once: geometric time pieces (ratio 1.25 from 1e-3 s, cut at the history's
         breakpoints and every 0.25 K of a ramp), 8-point Gauss-Legendre in each, with
         X(t) = 1 − exp(−∫A dt) and ∫A dt exact for A exponential in t within a piece. The
