@@ -458,7 +458,7 @@ def _linear_along(mu, t_f, edges, nodes, weights, history, T_end):
 
 #: Geometric ratio of the time pieces of the coupled bands' quadrature: γ/μ and X are smooth
 #: over a factor 1.25 in time, which 8 Gauss-Legendre points integrate to ~1e-6 away from the
-#: kinks at the states (measured in tests/healing/test_bands.py).
+#: kinks at the states (measured in tests/healing/test_annealing.py).
 _COUPLED_RATIO = 1.25
 #: Longest healing time the coupled bands follow, s (as the coupled prediction).
 _COUPLED_T_MAX = 1e10
@@ -606,8 +606,8 @@ class CoupledUncertainty:
     def times(self, p: np.ndarray, xi, history) -> np.ndarray:
         """Each parameter row's coupled time (s) to each ξ_f, shape (rows, fractions).
 
-        ξ(t) = ∫ γ(X)/μ(T, X) dt (the reduced time of PHYSICS.md §3 along the coupled state) for all rows
-        at once: geometric time pieces (ratio 1.25 from 1e-3 s, cut at the history's
+        ξ(t) = ∫ γ(X)/μ(T, X) dt (the reduced time of PHYSICS.md §3, along the coupled state)
+        for all rows at once: geometric time pieces (ratio 1.25 from 1e-3 s, cut at the history's
         breakpoints and every 0.25 K of a ramp), 8-point Gauss-Legendre in each, with
         X(t) = 1 − exp(−∫A dt) and ∫A dt exact for A exponential in t within a piece. The
         pieces are taken a few at a time until every row has reached the last target. A
@@ -615,7 +615,7 @@ class CoupledUncertainty:
         by Newton steps on the 8-point ξ of the piece's part. The kinks where a row's X
         passes a state fall inside pieces (they differ from row to row); the error this
         leaves, against :meth:`~plgafit.healing.annealing.AnnealedMaterial.time_at`, is
-        measured in tests/healing/test_bands.py.
+        measured in tests/healing/test_annealing.py.
         """
         xi = np.atleast_1d(np.asarray(xi, dtype=float))
         a, b = _coupled_pieces(history)
