@@ -74,6 +74,9 @@ _FREQUENCY = {"Hz": 1.0, "kHz": 1e3, "mHz": 1e-3, "rad/s": 1.0 / (2.0 * math.pi)
 _FRACTION = {"1": 1.0, "-": 1.0, "fraction": 1.0, "%": 1e-2, "mm/mm": 1.0, "m/m": 1.0, "‰": 1e-3}
 _MASS = {"kg": 1.0, "g": 1e-3, "mg": 1e-6, "µg": 1e-9}
 _LENGTH = {"m": 1.0, "cm": 1e-2, "mm": 1e-3, "µm": 1e-6, "nm": 1e-9}
+_VOLUME = {"m³": 1.0, "m3": 1.0, "m^3": 1.0, "mm³": 1e-9, "mm3": 1e-9, "mm^3": 1e-9,
+           "µm³": 1e-18, "µm3": 1e-18, "µm^3": 1e-18, "nm³": 1e-27, "nm3": 1e-27,
+           "nm^3": 1e-27}
 _TENSION = {"N/m": 1.0, "mN/m": 1e-3, "dyn/cm": 1e-3, "mJ/m²": 1e-3, "mJ/m2": 1e-3}
 _ANGLE = {"°": 1.0, "deg": 1.0, "degree": 1.0, "degrees": 1.0, "rad": 180.0 / math.pi}
 
@@ -84,6 +87,7 @@ _TABLE: dict[str, dict[str, Unit]] = {
     "fraction": {k: Unit(k, "fraction", v) for k, v in _FRACTION.items()},
     "mass": {k: Unit(k, "mass", v) for k, v in _MASS.items()},
     "length": {k: Unit(k, "length", v) for k, v in _LENGTH.items()},
+    "volume": {k: Unit(k, "volume", v) for k, v in _VOLUME.items()},
     "surface_tension": {k: Unit(k, "surface_tension", v) for k, v in _TENSION.items()},
     "angle": {k: Unit(k, "angle", v) for k, v in _ANGLE.items()},
     "temperature": {
@@ -100,6 +104,7 @@ DIMENSIONS = {
     "fraction": "1",
     "mass": "kg",
     "length": "m",
+    "volume": "m³",
     "surface_tension": "N/m",
     "angle": "deg",
     "temperature": "K",

@@ -73,6 +73,11 @@ class MasterCurves:
         pts = np.stack([a.ravel(), h.ravel(), f.ravel()], axis=-1)
         return self._interp(pts).reshape(a.shape)
 
+    def tau_or_nan(self, aspect, thickness, fraction) -> np.ndarray:
+        """τ at each broadcast point, NaN where the table does not cover it (one
+        interpolation for the lookup and the coverage of many pores)."""
+        return np.exp(self._log_tau(aspect, thickness, fraction))
+
     def tau_at(self, aspect, thickness, fraction) -> np.ndarray:
         """τ85-style normalised times (ξ/V0^(1/3)), vectorised over broadcast inputs.
 
