@@ -48,6 +48,8 @@ BENCHMARKS = {
                                "every healing level: wall time against error"),
     "healing_bands": ("healing_bands.py", [], ["--quick"],
                       "uncertainty bands on healing times: Monte Carlo against first order"),
+    "population": ("population.py", [], ["--quick"],
+                   "sealed fraction of 100,000 pores at 30 temperatures"),
     "report": ("report.py", [], ["--quick"],
                "plgafit report on the annealed card: where the time goes"),
     "peer_pyvisco": ("peer_pyvisco.py", [], ["--quick"],

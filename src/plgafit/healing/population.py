@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cached_property, lru_cache
 
 import numpy as np
 
@@ -293,7 +293,7 @@ def pore_levels(pop: PorePopulation, fraction: float = 0.85, rtol: float = 0.01)
     return level, xi, why
 
 
-@dataclass(frozen=True)
+@dataclass
 class PoreReducedTimes:
     """Each pore's level and reduced time ξ_f (m) at one healing fraction: computed once
     (:func:`reduced_times`), they serve every temperature and history (:meth:`along`)."""
@@ -303,6 +303,13 @@ class PoreReducedTimes:
     level: np.ndarray
     xi: np.ndarray
     reasons: dict
+
+    @cached_property
+    def order(self) -> np.ndarray:
+        """The pores the levels cover, by increasing ξ: the order of their healing times
+        along any history, since ξ(t) only grows (one sort serves every temperature)."""
+        ok = np.flatnonzero(np.isfinite(self.xi))
+        return ok[np.argsort(self.xi[ok], kind="stable")]
 
     def along(self, law, history) -> PopulationHealing:
         """Every pore's healing time (s) along ``history``: one quadrature of the flow law
@@ -364,8 +371,7 @@ class PopulationHealing:
         return np.where(k > 0, cum[np.maximum(k - 1, 0)], 0.0)
 
     def _sorted(self, share):
-        ok = np.isfinite(self.t_s)
-        order = np.flatnonzero(ok)[np.argsort(self.t_s[ok], kind="stable")]
+        order = self.reduced.order
         return order, np.cumsum(share[order])
 
     def time_to_seal(self, q, by: str = "number") -> np.ndarray:
