@@ -21,7 +21,7 @@ FILE_FORMATS = ("trios_lims", "trios_text", "trios_csv", "trios_json", "trios_ex
 EXPORT_FORMATS = ("abaqus", "ansys", "lsdyna", "csv", "json")
 
 #: Healing levels (:func:`plgafit.healing.heal`).
-HEALING_LEVELS = ("auto", "sphere", "linear", "nonlinear", "table")
+HEALING_LEVELS = ("auto", "sphere", "linear", "nonlinear", "table", "thinfilm")
 
 #: Depth datums of the bounded healing levels (:mod:`plgafit.healing`).
 DATUMS = ("initial", "wall")

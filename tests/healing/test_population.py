@@ -174,3 +174,28 @@ def test_measured_pores_are_read_with_units_counts_and_a_line_for_every_error(tm
     with warnings.catch_warnings():
         warnings.simplefilter("error", PlgafitWarning)
         PorePopulation.read(p, radius=100e-6)   # particles: no warning for a0 ≪ R
+
+
+def test_thin_films_take_the_thin_film_level_once_per_distinct_geometry():
+    from plgafit.healing.population import THIN_RUNS_MAX
+
+    # two films of different thickness with the same shape: one run serves both (ξ ∝ H0)
+    a = np.array([10e-6, 20e-6, 10e-6])
+    b = np.array([0.5e-6, 1.0e-6, 0.25e-6])
+    H = np.array([1e-6, 2e-6, 1e-6])
+    pop = PorePopulation(a, b, H, np.ones(3), False, False)
+    level, xi, _ = pore_levels(pop, 0.85, rtol=0.03)    # the sheet's stated error is 2 %
+    assert list(level) == [4, 4, 4]
+    for i in range(3):
+        g = PoreGeometry(a[i], b[i], H[i])
+        ref = heal(g, FlowLaw(gamma_over_eta=1.0), TemperatureHistory.isothermal(300.0),
+                   level="thinfilm").xi[0]
+        # the same solver on the same shape in units of H0: equal to its integration tolerance
+        assert xi[i] == pytest.approx(ref, rel=1e-5)
+    # at 1 % the sheet's 2 % is too coarse: outside, and said why
+    level, _, why = pore_levels(pop, 0.85, rtol=0.01)
+    assert list(level) == [3, 3, 3] and all("thin film" in w for w in why)
+    many = PorePopulation(np.linspace(10e-6, 14e-6, THIN_RUNS_MAX + 1), 0.5e-6, 1e-6, 1.0,
+                          False, False)
+    level, _, why = pore_levels(many, 0.85, rtol=0.03)
+    assert np.all(level == 3) and f"more than the {THIN_RUNS_MAX}" in why[0]

@@ -23,6 +23,10 @@ Levels (``level=``):
 ``table``
     Master curves precomputed with ``nonlinear`` and interpolated
     (:mod:`plgafit.healing.table`).
+``thinfilm``
+    Long-wave theory of a wide pore in a thin film, a0/H0 >= 5
+    (:mod:`plgafit.healing.thinfilm`): a stretching sheet on a free-slip base, lubrication on a
+    no-slip one; any depth up to the film's.
 
 Depth datum (PHYSICS.md §5). With the wall at S0 the far surface sinks by V0/(π S0²) as the
 pore fills. The depth is measured on the axis from the initial free surface z = H0 by default
@@ -172,7 +176,7 @@ def choose_level(geometry: PoreGeometry, level: str, rtol: float = 0.01,
     if not (0 < rtol < 1):
         raise UsageError(f"the tolerance is a relative error in (0, 1), not {rtol!r}")
     if datum == "wall":
-        if level in ("linear", "table", "sphere"):
+        if level in ("linear", "table", "sphere", "thinfilm"):
             raise UsageError(f"datum='wall' is the nonlinear level's; the {level} level has "
                              "none (the linear level is an unbounded film, the table holds "
                              "the initial datum)")
@@ -202,6 +206,13 @@ def choose_level(geometry: PoreGeometry, level: str, rtol: float = 0.01,
         return "table", (f"small-slope error {lin:.2g} > tolerance {rtol:g}; the master-curve "
                          f"table covers a0/b0 = {1 / geometry.slope:.3g}, H0/b0 = "
                          f"{geometry.H0 / geometry.b0:.3g} with error {err:.2g}")
+    from plgafit.healing import thinfilm
+
+    thin = thinfilm.error_estimate(geometry)
+    if thin is not None and thin <= rtol:
+        return "thinfilm", (f"small-slope error {lin:.2g} > tolerance {rtol:g}, outside the "
+                            f"table; a thin film (a0/H0 = {geometry.a0 / geometry.H0:.3g}): "
+                            f"long-wave theory with error {thin:.2g}")
     why = "outside the table" if err is None else f"table error {err:.2g} > tolerance"
     _check_nonlinear_rtol(rtol)
     return "nonlinear", (f"small-slope error {lin:.2g} > tolerance {rtol:g}, {why}: "
@@ -228,6 +239,21 @@ def _nonlinear(geometry: PoreGeometry, fractions: tuple[float, ...], rtol: float
 
 
 _NONLINEAR_CACHE: dict = {}
+
+
+def _thinfilm(geometry: PoreGeometry, fractions: tuple[float, ...]):
+    """The thin-film run of one geometry, cached as the nonlinear ones."""
+    from plgafit.healing import thinfilm
+
+    key = ("thinfilm", geometry, fractions)
+    hit = _NONLINEAR_CACHE.get(key)
+    if hit is None:
+        hit = thinfilm.simulate(geometry.a0, geometry.b0, geometry.H0, base=geometry.base,
+                                fractions=fractions, S0=geometry.S0)
+        if len(_NONLINEAR_CACHE) >= 8:
+            _NONLINEAR_CACHE.pop(next(iter(_NONLINEAR_CACHE)))
+        _NONLINEAR_CACHE[key] = hit
+    return hit
 
 
 def heal(geometry: PoreGeometry, law: FlowLaw, history: TemperatureHistory, *,
@@ -288,7 +314,7 @@ def heal(geometry: PoreGeometry, law: FlowLaw, history: TemperatureHistory, *,
     a0 = geometry.a0
     notes: list[str] = []
     prof_xi = tuple(float(x) for x in history.xi(law, np.asarray(prof_t))) if prof_t else ()
-    if prof_t and chosen in ("sphere", "table"):
+    if prof_t and chosen in ("sphere", "table", "thinfilm"):
         if level != "auto":
             raise UsageError(f"the {chosen} level has no surface profiles; use level="
                              "'nonlinear' (or 'linear' for a shallow pore)")
@@ -326,6 +352,15 @@ def heal(geometry: PoreGeometry, law: FlowLaw, history: TemperatureHistory, *,
             d_curve = table.depth_ratio(geometry, xi_curve)
             notes.append("master curves of the nonlinear level, interpolated")
             where = table.datum_text()
+    elif chosen == "thinfilm":
+        from plgafit.healing import thinfilm
+
+        run = _thinfilm(geometry, fr)
+        xi, xi_curve, d_curve = run.events, run.xi, run.depth
+        notes.append(f"long-wave theory of a thin film ({thinfilm.MODEL[geometry.base]}), "
+                     f"{run.cells} cells")
+        where = _DATUM_TEXT["initial"].format(S=(geometry.S0 or 10 * a0) / a0).replace(
+            "free-slip wall", "no flux")
     else:
         run = _nonlinear(geometry, fr, rtol, prof_xi, progress, datum, time_budget)
         _check_profiles_reached(prof_t, prof_xi, float(np.max(run.events)), fr[-1])

@@ -32,7 +32,10 @@ __all__ = ["LEVEL_NAMES", "PopulationHealing", "PorePopulation", "PoreReducedTim
            "heal_population", "pore_levels", "reduced_times"]
 
 #: The per-pore level codes of :func:`pore_levels`, in order (code = index).
-LEVEL_NAMES = ("table", "linear", "sphere", "outside")
+LEVEL_NAMES = ("table", "linear", "sphere", "outside", "thinfilm")
+#: Most distinct thin-film geometries (a0/H0, b0/H0 to 4 digits) a population runs, about 1 s
+#: each (:mod:`plgafit.healing.thinfilm`); beyond it the thin pores are outside, and say so.
+THIN_RUNS_MAX = 24
 #: Narrowest pore any level follows: below it the walls meet and zip shut through a cusp
 #: (:data:`plgafit.healing.film.ASPECT_MIN`).
 ASPECT_MIN = 0.3
@@ -285,12 +288,41 @@ def pore_levels(pop: PorePopulation, fraction: float = 0.85, rtol: float = 0.01)
     if lin.any():
         xi[lin] = _linear_xi(pop.a0[lin], pop.H0[lin], fraction, pop.base)
         level[lin] = 1
-    rest = todo & ~lin
-    why[rest & (pop.a0 / pop.H0 >= 5.0)] = ("a thin film under a wide pore (a0/H0 >= 5): "
-                                            "outside the table and too steep for the "
-                                            "small-slope level")
+    todo &= ~lin
+    _thin_films(pop, fraction, rtol, todo, level, xi, why)
+    rest = todo & (level == 3)
+    why[rest & (pop.a0 / pop.H0 >= 5.0) & (why == "")] = (
+        "a thin film under a wide pore (a0/H0 >= 5): outside the table, too steep for the "
+        "small-slope level and beyond the thin-film level's error or depth")
     why[rest & (why == "")] = "outside the table and too steep for the small-slope level"
     return level, xi, why
+
+
+def _thin_films(pop, fraction, rtol, todo, level, xi, why) -> None:
+    """The thin-film level for the pores left whose film is thin (a0/H0 >= 5) within its
+    error: one run per distinct geometry, at most :data:`THIN_RUNS_MAX` of them."""
+    from plgafit.healing import PoreGeometry, thinfilm
+
+    A, B = pop.a0 / pop.H0, pop.b0 / pop.H0
+    err = (thinfilm.ERROR_FREE_SLIP if pop.base == "free-slip"
+           else thinfilm.NO_SLIP_C / np.maximum(A, 1.0) ** 2)
+    thin = todo & (A >= thinfilm.THIN_MIN) & (B <= 0.75) & (err <= rtol)
+    if not thin.any():
+        return
+    keys = np.round(np.stack([np.log(A[thin]), B[thin]], axis=1), 4)
+    unique, inverse = np.unique(keys, axis=0, return_inverse=True)
+    idx = np.flatnonzero(thin)
+    if unique.shape[0] > THIN_RUNS_MAX:
+        why[idx] = (f"a thin film under a wide pore: {unique.shape[0]} distinct thin-film "
+                    f"geometries, more than the {THIN_RUNS_MAX} a population runs")
+        return
+    for k in range(unique.shape[0]):
+        rows = idx[inverse.ravel() == k]
+        # the group's first pore stands for it: the others differ by under 5e-5 in a0/H0
+        g = PoreGeometry(float(A[rows[0]]), float(B[rows[0]]), 1.0, base=pop.base)
+        run = thinfilm.simulate(g.a0, g.b0, g.H0, base=pop.base, fractions=(fraction,))
+        xi[rows] = run.events[0] * pop.H0[rows]        # ξ scales with the film, lengths in H0
+        level[rows] = 4
 
 
 @dataclass
