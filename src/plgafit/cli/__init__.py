@@ -45,7 +45,7 @@ FIT_KINDS = {
 def _inputs(args) -> list[str]:
     """The files and folders a command reads: no output may replace one of them."""
     out: list[str] = []
-    for name in ("paths", "card", "history", "data"):
+    for name in ("paths", "card", "history", "data", "population"):
         value = getattr(args, name, None)
         if value:
             out += value if isinstance(value, list) else [value]
@@ -237,6 +237,44 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     sh.add_argument("--json", action="store_true", help="print JSON, one object per history")
     sh.add_argument("--plot", metavar="FILE", help="write the healing curves to FILE (PNG)")
     sh.set_defaults(func="heal")
+    sd = _command(sub, only, "design", help="the hold temperature and time that seal a pore "
+                  "population with a stated confidence")
+    sd.add_argument("--card", required=True, metavar="CARD")
+    pop = sd.add_argument_group("the pores (one of --population or --lognormal)")
+    pop.add_argument("--population", metavar="FILE",
+                     help="CSV of measured pores: a0 [um],b0 [um] or volume [um3],aspect; "
+                     "optional count, H0 [um] or radius [um], void (resampled by bootstrap)")
+    pop.add_argument("--lognormal", metavar="MEDIAN_A0,GSD",
+                     help="log-normal a0, e.g. 2.5um,1.3 (with --aspect and --H0 or --radius)")
+    pop.add_argument("--aspect", type=float, help="a0/b0 of the log-normal pores (median)")
+    pop.add_argument("--aspect-gsd", type=float, default=1.0,
+                     help="geometric SD of a0/b0 (default 1: one shape)")
+    pop.add_argument("--pores", type=int, default=2000,
+                     help="pores sampled from the log-normal (default 2000, at its quantiles)")
+    pop.add_argument("--H0", help="film thickness, e.g. 25um (for pores without their own)")
+    pop.add_argument("--radius", help="microparticle radius, e.g. 50um (surface pores heal as "
+                     "in a flat film while a0 <= 0.05 R)")
+    sd.add_argument("--seal", type=float, default=0.95,
+                    help="share of the pores to seal (default 0.95)")
+    sd.add_argument("--confidence", type=float, default=0.95,
+                    help="probability of sealing that share (default 0.95)")
+    sd.add_argument("--within", metavar="DURATION",
+                    help="longest acceptable hold, e.g. 24h, 90min, 3600s, 2d")
+    sd.add_argument("--temperature", default="40:70:2",
+                    help="hold temperatures to consider, °C (default 40:70:2)")
+    sd.add_argument("--annealing", choices=ANNEALING, default=None,
+                    help="material: as measured (none), the last annealed state (full) or "
+                    "following the solvent lost (coupled; the default for a card with states)")
+    sd.add_argument("--healed", type=float, default=0.85,
+                    help="the healing fraction at which a pore counts as sealed (0.85)")
+    sd.add_argument("--draws", type=int, default=2000, help="Monte Carlo draws (2000)")
+    sd.add_argument("--seed", type=int, default=0, help="Monte Carlo seed (0)")
+    sd.add_argument("--rtol", type=float, default=0.01,
+                    help="largest error of a healing level a pore may use (0.01)")
+    sd.add_argument("-o", "--output", metavar="DIR",
+                    help="write design.json, window.csv and window.png into DIR")
+    sd.add_argument("--json", action="store_true", help="print the design as JSON")
+    sd.set_defaults(func="design")
     ss = _command(sub, only, "synth", help="write a synthetic dataset of instrument files")
     ss.add_argument("outdir", help="folder to write into (created if missing)")
     ss.add_argument("--seed", type=int, default=None,

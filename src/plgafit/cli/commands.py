@@ -248,7 +248,8 @@ def cmd_export(args) -> int:
 
 #: Plausible ranges of the healing inputs (V12: refuse the rest before any work): lengths of
 #: pores and films in this field run from nanometres (microparticle pores) to millimetres.
-_LENGTH_RANGE = {"a0": (1e-9, 1e-3), "b0": (1e-9, 1e-3), "H0": (1e-9, 1e-2)}
+_LENGTH_RANGE = {"a0": (1e-9, 1e-3), "b0": (1e-9, 1e-3), "H0": (1e-9, 1e-2),
+                 "radius": (1e-9, 1e-2), "lognormal": (1e-9, 1e-3)}
 _VOLUME_RANGE = (1e-27, 1e-9)      # 1 nm³ to 1 mm³
 _ASPECT_RANGE = (1e-3, 1e3)        # a0/b0
 _MAX_TEMPERATURES = 10_000
@@ -438,6 +439,112 @@ def cmd_fit_healing(args) -> int:
 
         write_bytes_atomic(args.plot, figure_png(plot_healing_fit(fit)))
     return 0 if fit.success else 1
+
+
+def _duration(text: str, option: str) -> float:
+    """A duration in s from a number with its unit: 24h, 90min, 3600s, 2d."""
+    import math
+    import re
+
+    m = re.fullmatch(r"\s*([0-9.eE+-]+)\s*(s|min|h|d)\s*", text or "")
+    value = None
+    if m:
+        try:
+            value = float(m.group(1)) * {"s": 1.0, "min": 60.0, "h": 3600.0, "d": 86400.0}[
+                m.group(2)]
+        except ValueError:
+            value = None
+    if value is None or not (math.isfinite(value) and value > 0):
+        raise UsageError(f"{option} takes a duration with its unit such as 24h, 90min, 3600s "
+                         f"or 2d, not {text!r}")
+    return value
+
+
+def _population(args):
+    """The pores of ``design``: a measured CSV or a log-normal sample."""
+    from plgafit.healing.population import PorePopulation
+
+    H0 = None if args.H0 is None else _length(args.H0, "H0")
+    R = None if args.radius is None else _length(args.radius, "radius")
+    if (args.population is None) == (args.lognormal is None):
+        raise UsageError("give the pores: --population FILE or --lognormal MEDIAN_A0,GSD")
+    if args.population is not None:
+        return PorePopulation.read(args.population, H0=H0, radius=R)
+    try:
+        median, gsd = args.lognormal.split(",")
+        median_a0, gsd = _length(median, "lognormal"), float(gsd)
+    except ValueError:
+        raise UsageError(f"--lognormal takes MEDIAN_A0,GSD such as 2.5um,1.3, not "
+                         f"{args.lognormal!r}") from None
+    if args.aspect is None or (H0 is None) == (R is None):
+        raise UsageError("--lognormal needs --aspect (a0/b0) and one of --H0 or --radius")
+    return PorePopulation.lognormal(median_a0, gsd, aspect=args.aspect,
+                                    aspect_gsd=args.aspect_gsd, H0=H0 if R is None else R,
+                                    n=args.pores, seed=None, particle=R is not None)
+
+
+def cmd_design(args) -> int:
+    import json
+    from pathlib import Path
+
+    from plgafit.card import load_card
+    from plgafit.healing.design import design_process
+    from plgafit.units import readable_duration
+
+    card = load_card(args.card)
+    mode = args.annealing or ("coupled" if card.get("annealed") else "none")
+    within = None if args.within is None else _duration(args.within, "--within")
+    temps = _temperatures(args.temperature)   # K
+    out_dir = None if args.output is None else Path(args.output)
+    if out_dir is not None:
+        from plgafit.atomic import check_output
+
+        out_dir.mkdir(parents=True, exist_ok=True)
+        for name in ("design.json", "window.csv", "window.png"):
+            check_output(out_dir / name)  # before any work: never over an input
+    design = design_process(card, _population(args), temperatures=temps, seal=args.seal,
+                            confidence=args.confidence, within=within, mode=mode,
+                            fraction=args.healed, draws=args.draws, seed=args.seed,
+                            rtol=args.rtol)
+    summary = design.summary()
+    if out_dir is not None:
+        from plgafit import __version__
+        from plgafit.atomic import MARKER, write_all_atomic
+        from plgafit.plotting import figure_png, plot_process_window
+
+        rows = design.window_rows()
+        csv = (f"# process window: {MARKER} {__version__}\n"
+               "temperature [°C],time [s],probability of sealing the share,median share "
+               "sealed\n" + "".join(f"{r['temperature_C']:.6g},{r['time_s']:.6g},"
+                                    f"{r['probability']:.6g},{r['sealed_median']:.6g}\n"
+                                    for r in rows))
+        doc = {"format": "plgafit.process-design", "written_by": f"{MARKER} {__version__}",
+               **summary}
+        write_all_atomic([(out_dir / "design.json", json.dumps(doc, indent=2).encode()),
+                          (out_dir / "window.csv", csv.encode()),
+                          (out_dir / "window.png", figure_png(plot_process_window(design)))])
+    if args.json:
+        _write_json(summary)
+        return 0
+    lines = [f"seal {100 * args.seal:g} % of the pores (healed {100 * args.healed:g} %) with "
+             f"{100 * args.confidence:g} % confidence; annealing {mode}; {design.draws} draws"
+             + (", pores resampled" if design.bootstrap else ""),
+             f"pores outside every level: {100 * design.undetermined['number']:.3g} % "
+             "(counted as not sealed)",
+             "  T [°C]   hold needed        median"]
+    for r in summary["by_temperature"]:
+        t, m = r["time_s"], r["median_s"]
+        lines.append(f"  {r['temperature_C']:6.1f}   "
+                     f"{'never' if t is None else readable_duration(t):>12}  "
+                     f"{'never' if m is None else readable_duration(m):>12}")
+    low = summary["lowest"]
+    lines.append("lowest temperature" + (f" within {readable_duration(within)}" if within
+                                          else "") + ": " + (
+        "none on the grid" if low is None else
+        f"{low['temperature_C']:g} °C for {readable_duration(low['time_s'])}"))
+    lines += [f"note: {n}" for n in summary["notes"]]
+    sys.stdout.write("\n".join(lines) + "\n")
+    return 0
 
 
 def cmd_report(args) -> int:

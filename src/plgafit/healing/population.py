@@ -63,6 +63,9 @@ class PorePopulation:
         True for an internal void (Eq. 7).
     particle
         True where H0 is a particle radius, not a film thickness.
+    measured
+        True for pores measured on a sample (read from a file): a design resamples them
+        (:mod:`plgafit.healing.design`); a parametric population is exactly known.
     """
 
     a0: np.ndarray
@@ -73,6 +76,7 @@ class PorePopulation:
     particle: np.ndarray
     base: str = "free-slip"
     source: str = ""
+    measured: bool = False
 
     def __post_init__(self) -> None:
         arrays = {}
@@ -202,7 +206,8 @@ class PorePopulation:
                              "film thickness: give an H0 column or --H0 (a radius column or "
                              "--radius for microparticles)")
         try:
-            return cls(a0, b0, thick, weight, void, particle, base=base, source=str(path))
+            return cls(a0, b0, thick, weight, void, particle, base=base, source=str(path),
+                       measured=True)
         except UsageError as exc:
             raise LoaderError(path, str(exc)) from None
 
@@ -336,6 +341,19 @@ class PoreReducedTimes:
     xi: np.ndarray
     reasons: dict
 
+    def share(self, by: str) -> np.ndarray:
+        """Each pore's share of the population, by number or by open volume."""
+        if by not in ("number", "volume"):
+            raise UsageError(f"a sealed fraction is by 'number' or 'volume', not {by!r}")
+        w = self.population.weight * (self.population.V0 if by == "volume" else 1.0)
+        return w / w.sum()
+
+    @property
+    def undetermined(self) -> dict:
+        """Share (by number and by volume) of the pores no level covers."""
+        out = self.level == 3
+        return {by: float(self.share(by)[out].sum()) for by in ("number", "volume")}
+
     @cached_property
     def order(self) -> np.ndarray:
         """The pores the levels cover, by increasing ξ: the order of their healing times
@@ -383,21 +401,14 @@ class PopulationHealing:
     def level(self) -> np.ndarray:
         return self.reduced.level
 
-    def _share(self, by: str) -> np.ndarray:
-        if by not in ("number", "volume"):
-            raise UsageError(f"a sealed fraction is by 'number' or 'volume', not {by!r}")
-        w = self.population.weight * (self.population.V0 if by == "volume" else 1.0)
-        return w / w.sum()
-
     @property
     def undetermined(self) -> dict:
         """Share (by number and by volume) of the pores no level covers."""
-        out = self.level == 3
-        return {by: float(self._share(by)[out].sum()) for by in ("number", "volume")}
+        return self.reduced.undetermined
 
     def sealed(self, t, by: str = "number") -> np.ndarray:
         """Sealed fraction at times ``t`` (s): the share of pores healed by the fraction."""
-        share = self._share(by)
+        share = self.reduced.share(by)
         order, cum = self._sorted(share)
         k = np.searchsorted(self.t_s[order], np.asarray(t, dtype=float), side="right")
         return np.where(k > 0, cum[np.maximum(k - 1, 0)], 0.0)
@@ -412,7 +423,7 @@ class PopulationHealing:
         q = np.atleast_1d(np.asarray(q, dtype=float))
         if np.any(~((q > 0) & (q <= 1))):
             raise UsageError("a sealed share lies in (0, 1]")
-        order, cum = self._sorted(self._share(by))
+        order, cum = self._sorted(self.reduced.share(by))
         k = np.searchsorted(cum, q * (1 - 1e-12), side="left")
         t = self.t_s[order]
         return np.where(k < t.size, t[np.minimum(k, t.size - 1)], np.inf)

@@ -16,7 +16,8 @@ from plgafit.models.arrhenius import ln_tau
 
 __all__ = ["HEALING_BANDS_CAPTION", "figure_png", "fit_figures", "healing_figure_png",
            "plot_arrhenius", "plot_contact_angle", "plot_fit", "plot_healing_bands",
-           "plot_loss_peaks", "plot_relaxation", "plot_solvent", "plot_temperature_sweep",
+           "plot_loss_peaks", "plot_process_window", "plot_relaxation", "plot_solvent",
+           "plot_temperature_sweep",
            "report_figures", "save_fit_figures"]
 
 
@@ -359,6 +360,38 @@ def save_fit_figures(fits: dict, folder: str | Path) -> list[Path]:
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     return write_all_atomic((folder / name, png) for name, png in figures)
+
+
+def plot_process_window(design):
+    """The process window of ``plgafit design``: hold time (log) against temperature, the
+    median share sealed as filled contours, the design time of each temperature (the share
+    asked, with the confidence asked), and the design point."""
+    fig, ax, _ = _figure(residuals=False)
+    T = design.temperatures_K - ZERO_CELSIUS
+    t = design.window_times_s / 3600.0
+    levels = [0.0, 0.5, 0.8, 0.9, 0.95, 0.99, 1.0]
+    filled = ax.contourf(T, t, design.window_sealed.T, levels=levels, cmap="Blues")
+    fig.colorbar(filled, ax=ax, label="median share of pores sealed")
+    finite = np.isfinite(design.time_s)
+    # the design time of each temperature: above this line the share asked is sealed with
+    # the confidence asked (a contour of the probability map would step between temperatures)
+    ax.plot(T[finite], design.time_s[finite] / 3600.0, ".-", color="C3", lw=2, ms=5,
+            label=f"{100 * design.seal:g} % sealed with {100 * design.confidence:g} % "
+                  "confidence")
+    if design.lowest:
+        ax.plot([design.lowest["temperature_C"]], [design.lowest["time_s"] / 3600.0], "k*",
+                ms=12, label="lowest temperature" + (" within the limit" if design.within_s
+                                                     else ""))
+    if design.within_s:
+        ax.axhline(design.within_s / 3600.0, color="0.3", ls="--", lw=1,
+                   label="longest hold allowed")
+    ax.set_yscale("log")
+    ax.set_xlabel("hold temperature [°C]")
+    ax.set_ylabel("hold time [h]")
+    ax.set_title(f"Process window: sealing {100 * design.seal:g} % of the pores "
+                 f"(annealing {design.mode})", fontsize="medium")
+    ax.legend(fontsize="small", loc="upper center", bbox_to_anchor=(0.5, -0.12), ncols=2)
+    return fig
 
 
 #: What the healing figure of the report shows, for its caption.
