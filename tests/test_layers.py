@@ -19,7 +19,7 @@ import pytest
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "plgafit"
 LAYERS = [
-    {"errors", "units", "constants", "types", "atomic", "vocabulary"},
+    {"errors", "units", "constants", "types", "atomic", "vocabulary", "parallel"},
     {"io", "models", "card"},
     {"fitting", "export", "healing", "synth"},
     {"pipeline", "plotting"},

@@ -42,10 +42,17 @@ FIT_KINDS = {
 }
 
 
+def _cluster_options(p) -> None:
+    p.add_argument("--workers", type=int, metavar="N",
+                   help="run on a local Dask cluster of N worker processes")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run on an existing Dask cluster (dask scheduler / dask worker)")
+
+
 def _inputs(args) -> list[str]:
     """The files and folders a command reads: no output may replace one of them."""
     out: list[str] = []
-    for name in ("paths", "card", "history", "data", "population"):
+    for name in ("paths", "card", "history", "data", "population", "batch", "grid", "table"):
         value = getattr(args, name, None)
         if value:
             out += value if isinstance(value, list) else [value]
@@ -118,8 +125,13 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     sp.add_argument("--format", choices=FILE_FORMATS, help="override the detected format")
     sp.set_defaults(func="inspect")
     sc = _command(sub, only, "card", help="run every fitter and write the material card")
-    sc.add_argument("paths", nargs="+", metavar="PATH", help="files or folders")
-    sc.add_argument("-o", "--output", required=True, metavar="CARD", help="card file to write")
+    sc.add_argument("paths", nargs="*", metavar="PATH", help="files or folders")
+    sc.add_argument("-o", "--output", required=True, metavar="CARD",
+                    help="card file to write (with --batch: the folder of the cards)")
+    sc.add_argument("--batch", metavar="SAMPLES_DIR",
+                    help="one card per sub-folder of SAMPLES_DIR, into the folder -o, with a "
+                    "summary.csv; a bad sample gets its error there and never stops the others")
+    _cluster_options(sc)
     sc.add_argument("--prony-temperature", metavar="CELSIUS",
                     help="temperature at which the Prony series is exact (default: T_ref of "
                     "tau_m)")
@@ -215,6 +227,9 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
                     "(none), the last state (full), or the properties following the solvent "
                     "lost along the history (coupled, the default for such a card)")
     sh.add_argument("--level", default="auto", choices=HEALING_LEVELS)
+    sh.add_argument("--table", metavar="FILE",
+                    help="master curves for the table level, from plgafit table build "
+                    "(default: the shipped ones)")
     sh.add_argument("--datum", default="initial", choices=DATUMS,
                     help="depth measured from the initial free surface (default, the closest "
                     "to an unbounded film) or from the surface at the wall S0 (nonlinear)")
@@ -237,6 +252,16 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     sh.add_argument("--json", action="store_true", help="print JSON, one object per history")
     sh.add_argument("--plot", metavar="FILE", help="write the healing curves to FILE (PNG)")
     sh.set_defaults(func="heal")
+    st = _command(sub, only, "table", help="build master curves of the nonlinear level for "
+                  "the table level (plgafit table build)")
+    st.add_argument("action", choices=("build",))
+    st.add_argument("--grid", required=True, metavar="GRID",
+                    help="JSON of the grid: aspect (a0/b0) and thickness (H0/b0) lists, "
+                    "optional fractions and resolution {n, rtol}")
+    st.add_argument("--out", required=True, metavar="FILE",
+                    help="the table to write (resumes from FILE.partial.jsonl when present)")
+    _cluster_options(st)
+    st.set_defaults(func="table")
     sd = _command(sub, only, "design", help="the hold temperature and time that seal a pore "
                   "population with a stated confidence")
     sd.add_argument("--card", required=True, metavar="CARD")

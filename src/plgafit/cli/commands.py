@@ -113,6 +113,15 @@ def cmd_card(args) -> int:
 
     if not (math.isfinite(args.E_inf) and args.E_inf >= 0):
         raise UsageError(f"--E-inf must be a finite modulus >= 0 Pa, not {args.E_inf}")
+    if args.batch is not None:
+        if args.paths:
+            raise UsageError("--batch SAMPLES_DIR takes the place of the PATHs")
+        return _card_batch(args)
+    if not args.paths:
+        raise UsageError("plgafit card: give the PATHs of the files and folders to fit "
+                         "(or --batch SAMPLES_DIR)")
+    if args.workers is not None or args.scheduler is not None:
+        raise UsageError("--workers and --scheduler are for --batch: one card is one process")
     out = Path(args.output)
     report_path = out.with_suffix(".report.txt")
     for path in (out, report_path):
@@ -137,6 +146,54 @@ def cmd_card(args) -> int:
         sys.stdout.write(report)
         sys.stdout.write(f"wrote {out} and {report_path}\n")
     return 0
+
+
+def _card_batch(args) -> int:
+    """``plgafit card --batch SAMPLES_DIR -o OUTDIR``: a card per sample and a summary."""
+    import csv
+    import io
+    from pathlib import Path
+
+    from plgafit.atomic import check_output, write_all_atomic
+    from plgafit.card import card_text
+    from plgafit.parallel import cluster, run_tasks
+    from plgafit.pipeline.batch import (
+        SUMMARY_COLUMNS,
+        characterize_sample,
+        samples_of,
+        summary_row,
+    )
+
+    out = Path(args.output)
+    samples = samples_of(args.batch)
+    out.mkdir(parents=True, exist_ok=True)
+    check_output(out / "summary.csv")
+    rows = []
+
+    def record(folder, result):
+        path = out / f"{result['sample']}.card.json"
+        if "card" in result:
+            write_all_atomic([(path, card_text(result["card"], path).encode()),
+                              (path.with_suffix(".report.txt"), result["report"].encode())])
+        rows.append(summary_row(result, path if "card" in result else None))
+        _log().info("%d/%d %s: %s", len(rows), len(samples), result["sample"],
+                    rows[-1]["status"])
+
+    with cluster(args.workers, args.scheduler) as client:
+        run_tasks(characterize_sample, [str(s) for s in samples], client=client,
+                  on_result=record)
+    rows.sort(key=lambda r: r["sample"])
+    buf = io.StringIO()
+    buf.write(f"# batch of {args.batch}: {len(rows)} samples; written by plgafit\n")
+    writer = csv.DictWriter(buf, fieldnames=SUMMARY_COLUMNS, lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    write_all_atomic([(out / "summary.csv", buf.getvalue().encode())])
+    bad = [r for r in rows if r["status"] != "ok"]
+    sys.stdout.write(f"{len(rows) - len(bad)} of {len(rows)} samples made a card; wrote "
+                     f"{out / 'summary.csv'}\n" + "".join(f"  {r['sample']}: {r['error']}\n"
+                                                         for r in bad))
+    return 1 if bad else 0
 
 
 def _anneal(text: str):
@@ -547,6 +604,21 @@ def cmd_design(args) -> int:
     return 0
 
 
+def cmd_table(args) -> int:
+    from plgafit.atomic import check_output
+    from plgafit.healing.tablebuild import Grid, build_table
+    from plgafit.parallel import cluster
+
+    grid = Grid.read(args.grid)
+    check_output(args.out)  # before any work: never over an input
+    with cluster(args.workers, args.scheduler) as client:
+        data = build_table(grid, args.out, client=client)
+    sys.stdout.write(f"wrote {args.out}: {len(grid.aspect)} x {len(grid.thickness)} runs, "
+                     f"stated error {data['interpolation_error']:.3g} over "
+                     f"{len(data['checks'])} off-grid checks\n")
+    return 0
+
+
 def cmd_report(args) -> int:
     from plgafit.card import load_card
     from plgafit.report import write_report
@@ -597,10 +669,15 @@ def cmd_heal(args) -> int:
     figure = None
     out, results = [], []
     bar = _ProgressBar() if sys.stderr.isatty() else None
+    curves = None
+    if args.table:
+        from plgafit.healing import table
+
+        curves = table.read(args.table)
     for T, history in runs:
         res = heal(geometry, law, history, fractions=fractions, level=args.level,
                    rtol=args.rtol, profiles=profile_times, progress=bar, datum=args.datum,
-                   time_budget=args.time_budget)
+                   time_budget=args.time_budget, curves=curves)
         results.append(res)
         celsius = None if T is None else round(T - ZERO_CELSIUS, 6)
         entry = {"temperature_C": celsius, **res.summary()}

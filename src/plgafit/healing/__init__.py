@@ -163,7 +163,7 @@ def _check_nonlinear_rtol(rtol: float) -> None:
 
 
 def choose_level(geometry: PoreGeometry, level: str, rtol: float = 0.01,
-                 datum: str = "initial") -> tuple[str, str]:
+                 datum: str = "initial", curves=None) -> tuple[str, str]:
     """The level to use and why: ``auto`` takes the cheapest one whose error is below rtol.
 
     The table holds the default datum only: ``datum="wall"`` moves ``auto`` to the nonlinear
@@ -201,7 +201,7 @@ def choose_level(geometry: PoreGeometry, level: str, rtol: float = 0.01,
         return "linear", why
     from plgafit.healing import table
 
-    err = table.error_estimate(geometry)
+    err = table.error_estimate(geometry, curves=curves)
     if err is not None and err <= rtol:
         return "table", (f"small-slope error {lin:.2g} > tolerance {rtol:g}; the master-curve "
                          f"table covers a0/b0 = {1 / geometry.slope:.3g}, H0/b0 = "
@@ -259,7 +259,7 @@ def _thinfilm(geometry: PoreGeometry, fractions: tuple[float, ...]):
 def heal(geometry: PoreGeometry, law: FlowLaw, history: TemperatureHistory, *,
          fractions=(0.85,), level: str = "auto", rtol: float = 0.01, profiles=(),
          curve_points: int = 200, progress=None, datum: str = "initial",
-         time_budget: float | None = None) -> HealingResult:
+         time_budget: float | None = None, curves=None) -> HealingResult:
     """Times to the requested healing fractions, and the healing curve, for one history.
 
     Parameters
@@ -291,6 +291,9 @@ def heal(geometry: PoreGeometry, law: FlowLaw, history: TemperatureHistory, *,
     time_budget
         Wall-clock seconds a nonlinear run may take before it stops with a clear error
         (its memory is bounded by the node budget of :mod:`plgafit.healing.film`).
+    curves
+        Master curves for the table level (:func:`plgafit.healing.table.read`, from
+        ``plgafit table build``); default: the shipped ones.
 
     Returns
     -------
@@ -310,7 +313,7 @@ def heal(geometry: PoreGeometry, law: FlowLaw, history: TemperatureHistory, *,
         raise UsageError(f"profile times are times in s, not {profiles!r}") from None
     if any(not (math.isfinite(t) and t > 0) for t in prof_t):
         raise UsageError(f"profile times must be finite and after 0 s, not {profiles!r}")
-    chosen, reason = choose_level(geometry, level, rtol, datum)
+    chosen, reason = choose_level(geometry, level, rtol, datum, curves)
     a0 = geometry.a0
     notes: list[str] = []
     prof_xi = tuple(float(x) for x in history.xi(law, np.asarray(prof_t))) if prof_t else ()
@@ -347,11 +350,12 @@ def heal(geometry: PoreGeometry, law: FlowLaw, history: TemperatureHistory, *,
         else:
             from plgafit.healing import table
 
-            xi = table.healing_xi(geometry, np.array(fr))
+            xi = table.healing_xi(geometry, np.array(fr), curves)
             xi_curve = np.linspace(0.0, float(np.max(xi)), curve_points)
-            d_curve = table.depth_ratio(geometry, xi_curve)
-            notes.append("master curves of the nonlinear level, interpolated")
-            where = table.datum_text()
+            d_curve = table.depth_ratio(geometry, xi_curve, curves)
+            notes.append("master curves of the nonlinear level, interpolated"
+                         + ("" if curves is None else " (a table given)"))
+            where = table.datum_text(curves)
     elif chosen == "thinfilm":
         from plgafit.healing import thinfilm
 

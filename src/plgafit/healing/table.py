@@ -3,7 +3,8 @@
 Stokes flow is linear in γ/μ and has no intrinsic length, so the healing of a half-ellipsoidal
 pore inside a free-slip wall at S0 = 10 a0 depends on the geometry only through a0/b0 and
 H0/b0, and on time only through τ = ξ/V0^(1/3) = t γ/(μ V0^(1/3)) (paper Fig. 4a; ξ = ∫ γ/μ dt).
-``scripts/make_healing_table.py`` runs :func:`plgafit.healing.film.simulate` over a grid of
+``plgafit table build`` (:mod:`plgafit.healing.tablebuild`, with the grid of
+``scripts/master_curves_grid.json``) runs :func:`plgafit.healing.film.simulate` over a grid of
 a0/b0 and H0/b0 and stores, for each, τ at a fixed list of healing fractions f (the depth on
 the axis, from the initial free surface H0, has fallen to (1 − f) b0) in
 ``healing/data/master_curves.json``, together with the measured error of the interpolation
@@ -30,7 +31,7 @@ import numpy as np
 from plgafit.errors import UsageError
 
 __all__ = ["MasterCurves", "datum_text", "depth_ratio", "error_estimate", "healing_tau",
-           "healing_xi", "load"]
+           "healing_xi", "load", "read"]
 
 _FILE = "master_curves.json"
 
@@ -57,9 +58,12 @@ class MasterCurves:
         self.S0_over_a0 = float(data["S0_over_a0"])
         self.error = float(data["interpolation_error"])
         self._q = -np.log1p(-self.fractions)
+        # tricubic where every axis has the 4 nodes it needs; a smaller (user) grid, trilinear
+        self.method = "cubic" if min(self.aspect.size, self.thickness.size,
+                                     self.fractions.size) >= 4 else "linear"
         self._interp = RegularGridInterpolator(
             (np.log(self.aspect), np.log(self.thickness), self._q), np.log(tau),
-            method="cubic", bounds_error=False, fill_value=np.nan)
+            method=self.method, bounds_error=False, fill_value=np.nan)
 
     def covers(self, aspect, thickness, fraction=None) -> np.ndarray:
         """Whether each point lies inside the grid and away from its empty cells."""
@@ -102,10 +106,39 @@ class MasterCurves:
 
 
 @lru_cache(maxsize=1)
-def load() -> MasterCurves:
-    """The master curves shipped with the package."""
+def _shipped() -> MasterCurves:
     text = resources.files("plgafit.healing").joinpath("data", _FILE).read_text("utf-8")
     return MasterCurves(json.loads(text))
+
+
+def load(curves: MasterCurves | None = None) -> MasterCurves:
+    """``curves``, or the master curves shipped with the package."""
+    return _shipped() if curves is None else curves
+
+
+def read(path) -> MasterCurves:
+    """Master curves from a file ``plgafit table build`` wrote (``heal --table FILE``).
+
+    Raises
+    ------
+    LoaderError
+        For a file that is not such a table (the error names the key).
+    """
+    from pathlib import Path
+
+    from plgafit.errors import LoaderError
+
+    try:
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise LoaderError(path, f"not a master-curve table: {exc}") from None
+    if not isinstance(data, dict) or data.get("schema") != "plgafit.master-curves/1":
+        raise LoaderError(path, "/schema: 'plgafit.master-curves/1' (from plgafit table "
+                                "build) was expected")
+    try:
+        return MasterCurves(data)
+    except (KeyError, TypeError, ValueError) as exc:
+        raise LoaderError(path, f"not a complete master-curve table ({exc})") from None
 
 
 def _key(geometry):
@@ -113,9 +146,9 @@ def _key(geometry):
     return geometry.a0 / geometry.b0, geometry.H0 / geometry.b0, S0 / geometry.a0
 
 
-def error_estimate(geometry, fraction: float = 0.85) -> float | None:
+def error_estimate(geometry, fraction: float = 0.85, curves=None) -> float | None:
     """The table's relative error in the healing times for this geometry, None if outside."""
-    table = load()
+    table = load(curves)
     aspect, thickness, s0 = _key(geometry)
     if geometry.base != "free-slip" or not math.isclose(s0, table.S0_over_a0, rel_tol=1e-9):
         return None
@@ -124,27 +157,27 @@ def error_estimate(geometry, fraction: float = 0.85) -> float | None:
     return table.error
 
 
-def datum_text() -> str:
+def datum_text(curves=None) -> str:
     """The depth datum of the tabulated curves, in words."""
-    meta = load().meta
+    meta = load(curves).meta
     return meta.get("datum_text", meta.get("datum", "?")) + (
-        f" (free-slip wall at S0 = {load().S0_over_a0:g} a0)")
+        f" (free-slip wall at S0 = {load(curves).S0_over_a0:g} a0)")
 
 
-def healing_tau(geometry, fractions) -> np.ndarray:
+def healing_tau(geometry, fractions, curves=None) -> np.ndarray:
     """τ = ξ/V0^(1/3) at which each healing fraction is reached."""
     aspect, thickness, _ = _key(geometry)
-    return load().tau_at(aspect, thickness, np.asarray(fractions, dtype=float))
+    return load(curves).tau_at(aspect, thickness, np.asarray(fractions, dtype=float))
 
 
-def healing_xi(geometry, fractions) -> np.ndarray:
+def healing_xi(geometry, fractions, curves=None) -> np.ndarray:
     """Reduced times ξ (m) at which each healing fraction is reached."""
-    return healing_tau(geometry, fractions) * geometry.V0 ** (1.0 / 3.0)
+    return healing_tau(geometry, fractions, curves) * geometry.V0 ** (1.0 / 3.0)
 
 
-def depth_ratio(geometry, xi) -> np.ndarray:
+def depth_ratio(geometry, xi, curves=None) -> np.ndarray:
     """Depth over b0 at reduced times ξ (m), from the tabulated curve of this geometry."""
-    table = load()
+    table = load(curves)
     aspect, thickness, _ = _key(geometry)
     f = table.fractions
     tau = table.tau_at(aspect, thickness, f)
