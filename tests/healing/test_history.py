@@ -64,8 +64,27 @@ def test_ramp_matches_adaptive_quadrature():
 def test_time_at_inverts_xi():
     h = TemperatureHistory.steps([(600.0, 318.15), (1.0, 333.15)])
     t = np.array([10.0, 599.0, 601.0, 5000.0])
-    # brentq with xtol 1e-14: the round trip is exact to ~1e-12 s.
+    # closed form in the holds: the round trip is exact to ~1e-12 s.
     np.testing.assert_allclose(h.time_at(DRY, h.xi(DRY, t)), t, rtol=1e-12)
+
+
+def test_many_targets_inside_a_ramp_are_the_roots_of_adaptive_quadrature():
+    """A population's pores share one pass through a ramp; each time against an independent
+    root: brentq on scipy's adaptive quadrature of γ/μ."""
+    from scipy.optimize import brentq
+
+    h = TemperatureHistory.ramp(313.15, 3.0 / 60.0, 338.15)  # 40 → 65 °C in 500 s
+    xi_end = h.xi(DRY, 500.0)[0]
+    targets = np.geomspace(1e-4, 0.999, 2000) * xi_end
+    got = h.time_at(DRY, targets)
+    for x, t in zip(targets[::200], got[::200], strict=True):
+        ref = brentq(lambda s, x=x: quad(lambda u: rate(313.15 + 0.05 * u), 0.0, s,
+                                         epsabs=0, epsrel=1e-13, limit=200)[0] - x,
+                     0.0, 500.0, xtol=1e-12, rtol=1e-14)
+        # Newton on 16-point Gauss-Legendre pieces of 1 K against adaptive quadrature:
+        # both to rounding, 1e-11 relative
+        assert t == pytest.approx(ref, rel=1e-11)
+    assert np.all(np.diff(got) > 0)
 
 
 def test_extrapolation_of_a_fitted_law_warns():

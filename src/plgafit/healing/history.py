@@ -408,29 +408,60 @@ class TemperatureHistory:
         """Inverse of :meth:`xi`: the time (s) at which ξ reaches each target (m).
 
         Targets past the last breakpoint, where the temperature is held, and targets inside a
-        hold are solved in closed form (one rate for all of them); only a target inside a ramp
-        needs a root search.
+        hold are solved in closed form; targets inside a ramp by :func:`_solve_in_ramp`,
+        vectorised over all the targets of the ramp (a population's pores share one pass).
         """
-        from scipy.optimize import brentq
-
         targets = np.atleast_1d(np.asarray(xi_target, dtype=float))
         knots, cum = self._cumulative(law)
-        temps = self.temperatures
+        temps = np.asarray(self.temperatures, dtype=float)
         out = np.zeros_like(targets)
         tail = targets > cum[-1]
         if np.any(tail):
             out[tail] = knots[-1] + (targets[tail] - cum[-1]) / float(law.rate(temps[-1]))
-        for i in np.flatnonzero((targets > 0) & ~tail):
-            x = targets[i]
-            k = int(np.searchsorted(cum, x)) - 1
+        inside = np.flatnonzero((targets > 0) & ~tail)
+        seg = np.searchsorted(cum, targets[inside]) - 1
+        for k in np.unique(seg):
+            rows = inside[seg == k]
             a, b, Ta, Tb = knots[k], knots[k + 1], temps[k], temps[k + 1]
+            need = targets[rows] - cum[k]
             if Ta == Tb:
-                out[i] = a + (x - cum[k]) / float(law.rate(Ta))
-                continue
-            out[i] = brentq(lambda s, a=a, b=b, Ta=Ta, Tb=Tb, k=k, x=x:
-                            cum[k] + _partial(law, a, Ta, b, Tb, s) - x, a, b, xtol=1e-14,
-                            rtol=1e-13)
+                out[rows] = a + need / float(law.rate(Ta))
+            else:
+                out[rows] = _solve_in_ramp(law, a, Ta, b, Tb, need)
         return out
+
+
+def _solve_in_ramp(law: FlowLaw, a: float, Ta: float, b: float, Tb: float,
+                   need: np.ndarray) -> np.ndarray:
+    """The times s in [a, b] at which ∫_a^s γ/μ dt = need, on the linear ramp (a, Ta)-(b, Tb).
+
+    The ramp is cut into the 1 K pieces of :func:`_partial`, each integrated by 16-point
+    Gauss-Legendre; a target is bracketed by its piece and solved there by Newton steps on the
+    16-point integral of the piece's part (γ/μ changes by under 1.3x over a piece, so each step
+    gains digits quadratically), all targets at once.
+    """
+    m = max(1, math.ceil(abs(Tb - Ta) / 1.0))
+    edges = np.linspace(a, b, m + 1)
+    half = 0.5 * np.diff(edges)
+    nodes = (edges[:-1] + half)[:, None] + half[:, None] * _GL_X[None, :]
+    slope = (Tb - Ta) / (b - a)
+    pieces = half * (law.rate(Ta + slope * (nodes - a)) @ _GL_W)
+    cum = np.concatenate([[0.0], np.cumsum(pieces)])
+    p = np.clip(np.searchsorted(cum, need) - 1, 0, m - 1)
+    start, left = edges[p], need - cum[p]
+    s = start + left / law.rate(Ta + slope * (start - a))
+    for _ in range(_NEWTON_STEPS):
+        s = np.clip(s, start, edges[p + 1])
+        h = 0.5 * (s - start)
+        x = (start + h)[:, None] + h[:, None] * _GL_X[None, :]
+        F = h * (law.rate(Ta + slope * (x - a)) @ _GL_W) - left
+        s = s - F / law.rate(Ta + slope * (s - a))
+    return np.clip(s, edges[p], edges[p + 1])
+
+
+#: Newton steps of :func:`_solve_in_ramp`: from a start within a factor 1.3 of the rate, six
+#: steps reach rounding.
+_NEWTON_STEPS = 6
 
 
 def _partial(law: FlowLaw, a: float, Ta: float, b: float, Tb: float, t: float) -> float:
