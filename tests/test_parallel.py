@@ -1,6 +1,7 @@
 """Big studies on Dask (issue 12 §3): ``card --batch``, ``table build`` and the cluster they run on.
 
-References: the in-process run of the same tasks (a cluster must give identical results), the
+References: the in-process run of the same tasks (a cluster must give the same results: the
+fits exactly, the nonlinear level's adaptive runs to 1e-9), the
 shipped master curves (a rebuilt slice must reproduce them), and a killed worker or an
 interrupted build (no finished result may be lost or redone).
 """
@@ -135,8 +136,13 @@ def test_the_cluster_gives_the_in_process_table_and_an_interrupted_build_resumes
     local = build_table(grid, tmp_path / "local.json")
     assert len(resumed) == len(grid.cases()) - 2
     assert {tuple(t[:2]) for t in resumed}.isdisjoint({tuple(t[:2]) for t in calls})
-    # the cluster and the process give the same numbers, bit for bit
-    assert local["tau"] == on_cluster["tau"] and local["checks"] == on_cluster["checks"]
+    # the cluster and the process give the same numbers: to 1e-9, not bit for bit, since
+    # numpy's SIMD sums depend on array alignment in the last bit, which another process's
+    # allocator changes, and the solver's adaptive steps carry that to ~1e-12
+    np.testing.assert_allclose(np.array(local["tau"], dtype=float),
+                               np.array(on_cluster["tau"], dtype=float), rtol=1e-9)
+    assert [c["fraction"] for c in local["checks"]] == [c["fraction"] for c in
+                                                        on_cluster["checks"]]
 
 
 @pytest.mark.slow
@@ -181,3 +187,73 @@ def test_the_shipped_grid_file_is_the_grid_of_the_shipped_table():
     assert list(g.aspect) == list(t.aspect) and list(g.thickness) == list(t.thickness)
     assert list(g.fractions) == list(t.fractions)
     assert {"n": g.n, "rtol": g.rtol} == t.meta["resolution"]
+
+
+@pytest.mark.slow
+def test_an_existing_cluster_started_with_dasks_own_commands_runs_the_batch(tmp_path, capsys):
+    """``--scheduler ADDRESS``: a scheduler and a worker started by ``dask scheduler`` and
+    ``dask worker``, as a lab's cluster would be; the cards are those of the in-process run."""
+    import subprocess
+    import sys
+    import time
+
+    from plgafit.cli import main
+
+    dask = Path(sys.executable).with_name("dask")
+    info = tmp_path / "scheduler.json"
+    procs = [subprocess.Popen([str(dask), "scheduler", "--port", "0", "--no-dashboard",
+                               "--scheduler-file", str(info)], stderr=subprocess.DEVNULL)]
+    try:
+        for _ in range(300):
+            if info.exists() and info.stat().st_size:
+                break
+            time.sleep(0.1)
+        address = json.loads(info.read_text(encoding="utf-8"))["address"]
+        procs.append(subprocess.Popen([str(dask), "worker", address, "--nthreads", "1",
+                                       "--no-dashboard"], stderr=subprocess.DEVNULL))
+        archive = _archive(tmp_path / "archive", good=2)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", PlgafitWarning)
+            assert main(["card", "--batch", str(archive), "-o", str(tmp_path / "remote"),
+                         "--scheduler", address]) == 1
+            assert main(["card", "--batch", str(archive), "-o", str(tmp_path / "local")]) == 1
+    finally:
+        for p in procs[::-1]:
+            p.terminate()
+            p.wait(timeout=30)
+    capsys.readouterr()
+    for name in ("sample1", "sample2"):
+        remote = json.loads((tmp_path / "remote" / f"{name}.card.json").read_text("utf-8"))
+        local = json.loads((tmp_path / "local" / f"{name}.card.json").read_text("utf-8"))
+        assert remote["viscoelastic"] == local["viscoelastic"]
+        assert remote["surface"] == local["surface"]
+
+
+@pytest.mark.slow
+def test_the_nonlinear_level_over_a_population_outside_the_table_runs_on_the_cluster():
+    """Pores in films deeper than the table where the thickness still matters: with
+    nonlinear=True each distinct shape is one nonlinear run (on the cluster), the same numbers
+    as heal() on that pore alone, and identical to the in-process run."""
+    from plgafit.healing import FlowLaw, PoreGeometry, TemperatureHistory, heal
+    from plgafit.healing.population import PorePopulation, pore_levels
+
+    # a0/b0 = 3 in films of 30 and 40 b0: deeper than the table's 20 b0, where the wide pore
+    # still feels its film (over the 1 % tolerance); two pores share the first shape
+    a = np.array([3e-6, 6e-6, 3e-6])
+    b = a / 3.0
+    H = np.array([30e-6, 60e-6, 40e-6])
+    pop = PorePopulation(a, b, H, np.ones(3), False, False)
+    level, _, _ = pore_levels(pop)
+    assert list(level) == [3, 3, 3]               # outside every cheap level
+    with cluster(workers=2) as client:
+        level, xi, _ = pore_levels(pop, nonlinear=True, client=client)
+    assert list(level) == [5, 5, 5]
+    _, xi_local, _ = pore_levels(pop, nonlinear=True)
+    # the cluster gives the process's numbers, to 1e-9 (the last bits, as the table test says)
+    np.testing.assert_allclose(xi, xi_local, rtol=1e-9)
+    for i in (0, 2):
+        ref = heal(PoreGeometry(a[i], b[i], H[i]), FlowLaw(gamma_over_eta=1.0),
+                   TemperatureHistory.isothermal(300.0), level="nonlinear").xi[0]
+        # the same run (the nonlinear level is dimensionless): equal to rounding
+        assert xi[i] == pytest.approx(ref, rel=1e-9)
+    assert xi[1] == pytest.approx(2 * xi[0], rel=1e-9)   # the same shape, twice the size

@@ -296,6 +296,10 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     sd.add_argument("--seed", type=int, default=0, help="Monte Carlo seed (0)")
     sd.add_argument("--rtol", type=float, default=0.01,
                     help="largest error of a healing level a pore may use (0.01)")
+    sd.add_argument("--nonlinear", action="store_true",
+                    help="run the nonlinear level for the pores no cheaper level covers (once "
+                    "per distinct shape; seconds to minutes each: see --workers)")
+    _cluster_options(sd)
     sd.add_argument("-o", "--output", metavar="DIR",
                     help="write design.json, window.csv and window.png into DIR")
     sd.add_argument("--json", action="store_true", help="print the design as JSON")

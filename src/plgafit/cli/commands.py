@@ -559,10 +559,14 @@ def cmd_design(args) -> int:
         out_dir.mkdir(parents=True, exist_ok=True)
         for name in ("design.json", "window.csv", "window.png"):
             check_output(out_dir / name)  # before any work: never over an input
-    design = design_process(card, _population(args), temperatures=temps, seal=args.seal,
-                            confidence=args.confidence, within=within, mode=mode,
-                            fraction=args.healed, draws=args.draws, seed=args.seed,
-                            rtol=args.rtol)
+    from plgafit.parallel import cluster
+
+    population = _population(args)
+    with cluster(args.workers, args.scheduler) as client:
+        design = design_process(card, population, temperatures=temps, seal=args.seal,
+                                confidence=args.confidence, within=within, mode=mode,
+                                fraction=args.healed, draws=args.draws, seed=args.seed,
+                                rtol=args.rtol, nonlinear=args.nonlinear, client=client)
     summary = design.summary()
     if out_dir is not None:
         from plgafit import __version__

@@ -123,7 +123,8 @@ def _material(card: dict, mode: str):
 def design_process(card: dict, population: PorePopulation, *, temperatures, seal: float = 0.95,
                    confidence: float = 0.95, within: float | None = None, mode: str = "none",
                    fraction: float = 0.85, draws: int = 2000, seed: int | None = 0,
-                   rtol: float = 0.01, window_points: int = 80) -> ProcessDesign:
+                   rtol: float = 0.01, window_points: int = 80, nonlinear: bool = False,
+                   client=None) -> ProcessDesign:
     """The time at each hold temperature that seals ``seal`` of the pores with probability
     ``confidence``, the lowest temperature that does it within ``within`` s, and the window.
 
@@ -143,6 +144,9 @@ def design_process(card: dict, population: PorePopulation, *, temperatures, seal
         temperature at which the draws get there at all).
     draws
         Monte Carlo draws of the material (and resamples of the pores).
+    nonlinear, client
+        Run the nonlinear level for the pores no cheaper level covers, on the Dask cluster of
+        ``client`` when given (:func:`plgafit.healing.population.reduced_times`).
     """
     from plgafit.healing import FlowLaw, TemperatureHistory
 
@@ -154,7 +158,7 @@ def design_process(card: dict, population: PorePopulation, *, temperatures, seal
         raise UsageError(f"the longest hold must be a time > 0 s, not {within!r}")
     T = np.atleast_1d(np.asarray(temperatures, dtype=float))
     rng = np.random.default_rng(seed)
-    rt = reduced_times(population, fraction, rtol)
+    rt = reduced_times(population, fraction, rtol, nonlinear=nonlinear, client=client)
     covered = 1.0 - rt.undetermined["number"]
     if covered < seal:
         raise UsageError(f"{100 * (1 - covered):.3g} % of the pores lie outside every healing "

@@ -11,8 +11,10 @@ weighted share of the pores whose time is at most t:
   sits in sealed pores.
 
 Every pore goes to the cheapest level whose estimated error is within the tolerance
-(:func:`pore_levels`): the master-curve table, the small-slope (linear) level, or Eq. 7 for an
-internal void. A pore no level covers (walls that coalesce below a0/b0 = 0.3; a film too thin
+(:func:`pore_levels`): the master-curve table, the small-slope (linear) level, Eq. 7 for an
+internal void, the thin-film level (one run per distinct thin geometry), and, when asked, the
+nonlinear level once per distinct shape, on a Dask cluster for a large study. A pore no level
+covers (walls that coalesce below a0/b0 = 0.3; a film too thin
 under a wide pore; a surface pore not small against its particle) is counted and reported as
 undetermined, never dropped: the sealed fraction counts it as not sealed, and
 :attr:`PopulationHealing.undetermined` says how much of the population that is.
@@ -29,13 +31,17 @@ import numpy as np
 from plgafit.errors import UsageError
 
 __all__ = ["LEVEL_NAMES", "PopulationHealing", "PorePopulation", "PoreReducedTimes",
-           "heal_population", "pore_levels", "reduced_times"]
+           "heal_population", "nonlinear_tau", "pore_levels", "reduced_times"]
 
 #: The per-pore level codes of :func:`pore_levels`, in order (code = index).
-LEVEL_NAMES = ("table", "linear", "sphere", "outside", "thinfilm")
+LEVEL_NAMES = ("table", "linear", "sphere", "outside", "thinfilm", "nonlinear")
 #: Most distinct thin-film geometries (a0/H0, b0/H0 to 4 digits) a population runs, about 1 s
 #: each (:mod:`plgafit.healing.thinfilm`); beyond it the thin pores are outside, and say so.
 THIN_RUNS_MAX = 24
+#: Most distinct pore shapes (a0/b0, H0/b0 to 4 digits) the nonlinear level runs for a
+#: population (``nonlinear=True``), each seconds to minutes: a study for a cluster
+#: (:mod:`plgafit.parallel`).
+NONLINEAR_RUNS_MAX = 500
 #: Narrowest pore any level follows: below it the walls meet and zip shut through a cusp
 #: (:data:`plgafit.healing.film.ASPECT_MIN`).
 ASPECT_MIN = 0.3
@@ -235,7 +241,8 @@ def _linear_xi(a0, H0, fraction: float, base: str) -> np.ndarray:
     return np.exp(spline(np.log(np.clip(h, lo, hi)))) * a0
 
 
-def pore_levels(pop: PorePopulation, fraction: float = 0.85, rtol: float = 0.01):
+def pore_levels(pop: PorePopulation, fraction: float = 0.85, rtol: float = 0.01, *,
+                nonlinear: bool = False, client=None):
     """Each pore's level (code into :data:`LEVEL_NAMES`), its reduced time ξ_f (m; NaN where
     outside) and the reason of the pores outside, by code.
 
@@ -243,7 +250,11 @@ def pore_levels(pop: PorePopulation, fraction: float = 0.85, rtol: float = 0.01)
     (Eq. 7, ξ = 2 a0 f); a surface pore takes the table where it covers the pore (its measured
     error 0.72 %), a film deeper than the table (H0/b0 > 20) at the table's deepest film when
     the small-slope theory says the thickness no longer matters to within ``rtol``, else the
-    linear level where its estimated error (0.2 b0/a0 + 0.45 b0/H0) is within ``rtol``.
+    linear level where its estimated error (0.2 b0/a0 + 0.45 b0/H0) is within ``rtol``, the
+    thin-film level where its error is. With ``nonlinear``, the surface pores still left (on a
+    free-slip base, a0/b0 >= 0.3, shallower than their film) run the nonlinear level, once per
+    distinct shape, in process or on the Dask cluster of ``client``
+    (:func:`plgafit.parallel.run_tasks`).
     """
     from plgafit.healing import table
 
@@ -295,6 +306,8 @@ def pore_levels(pop: PorePopulation, fraction: float = 0.85, rtol: float = 0.01)
         level[lin] = 1
     todo &= ~lin
     _thin_films(pop, fraction, rtol, todo, level, xi, why)
+    if nonlinear:
+        _nonlinear_shapes(pop, fraction, rtol, todo & (level == 3), level, xi, why, client)
     rest = todo & (level == 3)
     why[rest & (pop.a0 / pop.H0 >= 5.0) & (why == "")] = (
         "a thin film under a wide pore (a0/H0 >= 5): outside the table, too steep for the "
@@ -328,6 +341,42 @@ def _thin_films(pop, fraction, rtol, todo, level, xi, why) -> None:
         run = thinfilm.simulate(g.a0, g.b0, g.H0, base=pop.base, fractions=(fraction,))
         xi[rows] = run.events[0] * pop.H0[rows]        # ξ scales with the film, lengths in H0
         level[rows] = 4
+
+
+def nonlinear_tau(task: tuple) -> float:
+    """τ = ξ_f/V0^(1/3) of one pore shape by the nonlinear level (a task for a worker)."""
+    from plgafit.healing import FlowLaw, PoreGeometry, TemperatureHistory, heal
+
+    aspect, thickness, fraction, rtol = task
+    g = PoreGeometry(aspect, 1.0, thickness)
+    res = heal(g, FlowLaw(gamma_over_eta=1.0), TemperatureHistory.isothermal(300.0),
+               fractions=(fraction,), level="nonlinear", rtol=rtol)
+    return res.tau[0]
+
+
+def _nonlinear_shapes(pop, fraction, rtol, left, level, xi, why, client) -> None:
+    """The nonlinear level for the pores ``left``, once per distinct shape."""
+    from plgafit.parallel import run_tasks
+
+    ok = left & (pop.base == "free-slip") & (pop.a0 / pop.b0 >= ASPECT_MIN) & \
+        (pop.b0 < pop.H0) & ~pop.void
+    if not ok.any():
+        return
+    aspect, thick = pop.a0 / pop.b0, pop.H0 / pop.b0
+    keys = np.round(np.stack([np.log(aspect[ok]), np.log(thick[ok])], axis=1), 4)
+    unique, inverse = np.unique(keys, axis=0, return_inverse=True)
+    idx = np.flatnonzero(ok)
+    if unique.shape[0] > NONLINEAR_RUNS_MAX:
+        why[idx] = (f"{unique.shape[0]} distinct shapes for the nonlinear level, more than the "
+                    f"{NONLINEAR_RUNS_MAX} a population runs")
+        return
+    groups = [idx[inverse.ravel() == k] for k in range(unique.shape[0])]
+    # each group's first pore stands for it: the others differ by under 5e-5 in shape
+    tasks = [(float(aspect[g[0]]), float(thick[g[0]]), float(fraction), float(rtol))
+             for g in groups]
+    for rows, tau in zip(groups, run_tasks(nonlinear_tau, tasks, client=client), strict=True):
+        xi[rows] = tau * np.cbrt(pop.V0[rows])
+        level[rows] = 5
 
 
 @dataclass
@@ -371,10 +420,10 @@ class PoreReducedTimes:
         return PopulationHealing(self, t)
 
 
-def reduced_times(pop: PorePopulation, fraction: float = 0.85,
-                  rtol: float = 0.01) -> PoreReducedTimes:
+def reduced_times(pop: PorePopulation, fraction: float = 0.85, rtol: float = 0.01, *,
+                  nonlinear: bool = False, client=None) -> PoreReducedTimes:
     """:func:`pore_levels`, with the pores outside counted by reason (number and weight)."""
-    level, xi, why = pore_levels(pop, fraction, rtol)
+    level, xi, why = pore_levels(pop, fraction, rtol, nonlinear=nonlinear, client=client)
     reasons = {}
     for r in np.unique(why[level == 3]):
         sel = (level == 3) & (why == r)
