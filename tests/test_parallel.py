@@ -257,3 +257,30 @@ def test_the_nonlinear_level_over_a_population_outside_the_table_runs_on_the_clu
         # the same run (the nonlinear level is dimensionless): equal to rounding
         assert xi[i] == pytest.approx(ref, rel=1e-9)
     assert xi[1] == pytest.approx(2 * xi[0], rel=1e-9)   # the same shape, twice the size
+
+
+def test_heal_reads_a_table_given_with_table(tmp_path, capsys):
+    """A table file in the shipped format is the one ``--table`` heals with: the shipped
+    curves with every τ doubled double the healing time."""
+    from importlib import resources
+
+    from plgafit.cli import main
+
+    data = json.loads(resources.files("plgafit.healing").joinpath(
+        "data", "master_curves.json").read_text("utf-8"))
+    data["tau"] = [[[None if v is None else 2 * v for v in row] for row in plane]
+                   for plane in data["tau"]]
+    path = tmp_path / "doubled.json"
+    path.write_text(json.dumps(data), encoding="utf-8")
+    argv = ["heal", "--gamma-over-eta", "1e-9", "--volume", "91.6um3", "--aspect", "0.357",
+            "--H0", "25um", "--temperature", "50", "--level", "table", "--json"]
+    assert main(argv) == 0
+    shipped = json.loads(capsys.readouterr().out)[0]["healing"][0]["t_s"]
+    assert main([*argv, "--table", str(path)]) == 0
+    doubled = json.loads(capsys.readouterr().out)[0]["healing"][0]["t_s"]
+    # the tricubic interpolant of ln τ carries a constant shift (ln 2) to 2e-5, not to
+    # rounding (scipy's cubic solve near the table's empty cells; measured 1.7e-5)
+    assert doubled == pytest.approx(2 * shipped, rel=1e-4)
+    path.write_text('{"schema": "other"}', encoding="utf-8")
+    assert main([*argv, "--table", str(path)]) == 1
+    assert "doubled.json" in capsys.readouterr().err
