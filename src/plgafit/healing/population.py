@@ -316,29 +316,34 @@ def pore_levels(pop: PorePopulation, fraction: float = 0.85, rtol: float = 0.01,
     return level, xi, why
 
 
+def _groups(mask, x, y, limit: int, what: str, why) -> list[np.ndarray] | None:
+    """The pores of ``mask`` grouped by their shape (x, y) to 4 digits, one group per run of a
+    level; None (each pore's reason set) when there are more than ``limit`` groups."""
+    idx = np.flatnonzero(mask)
+    keys = np.round(np.stack([x[idx], y[idx]], axis=1), 4)
+    unique, inverse = np.unique(keys, axis=0, return_inverse=True)
+    if unique.shape[0] > limit:
+        why[idx] = (f"{what}: {unique.shape[0]} distinct shapes, more than the {limit} a "
+                    "population runs")
+        return None
+    return [idx[inverse.ravel() == k] for k in range(unique.shape[0])]
+
+
 def _thin_films(pop, fraction, rtol, todo, level, xi, why) -> None:
     """The thin-film level for the pores left whose film is thin (a0/H0 >= 5) within its
     error: one run per distinct geometry, at most :data:`THIN_RUNS_MAX` of them."""
-    from plgafit.healing import PoreGeometry, thinfilm
+    from plgafit.healing import thinfilm
 
     A, B = pop.a0 / pop.H0, pop.b0 / pop.H0
     err = (thinfilm.ERROR_FREE_SLIP if pop.base == "free-slip"
            else thinfilm.NO_SLIP_C / np.maximum(A, 1.0) ** 2)
     thin = todo & (A >= thinfilm.THIN_MIN) & (B <= 0.75) & (err <= rtol)
-    if not thin.any():
-        return
-    keys = np.round(np.stack([np.log(A[thin]), B[thin]], axis=1), 4)
-    unique, inverse = np.unique(keys, axis=0, return_inverse=True)
-    idx = np.flatnonzero(thin)
-    if unique.shape[0] > THIN_RUNS_MAX:
-        why[idx] = (f"a thin film under a wide pore: {unique.shape[0]} distinct thin-film "
-                    f"geometries, more than the {THIN_RUNS_MAX} a population runs")
-        return
-    for k in range(unique.shape[0]):
-        rows = idx[inverse.ravel() == k]
+    groups = _groups(thin, np.log(A), B, THIN_RUNS_MAX, "a thin film under a wide pore", why) \
+        if thin.any() else None
+    for rows in groups or ():
         # the group's first pore stands for it: the others differ by under 5e-5 in a0/H0
-        g = PoreGeometry(float(A[rows[0]]), float(B[rows[0]]), 1.0, base=pop.base)
-        run = thinfilm.simulate(g.a0, g.b0, g.H0, base=pop.base, fractions=(fraction,))
+        run = thinfilm.simulate(float(A[rows[0]]), float(B[rows[0]]), 1.0, base=pop.base,
+                                fractions=(fraction,))
         xi[rows] = run.events[0] * pop.H0[rows]        # ξ scales with the film, lengths in H0
         level[rows] = 4
 
@@ -360,17 +365,11 @@ def _nonlinear_shapes(pop, fraction, rtol, left, level, xi, why, client) -> None
 
     ok = left & (pop.base == "free-slip") & (pop.a0 / pop.b0 >= ASPECT_MIN) & \
         (pop.b0 < pop.H0) & ~pop.void
-    if not ok.any():
-        return
     aspect, thick = pop.a0 / pop.b0, pop.H0 / pop.b0
-    keys = np.round(np.stack([np.log(aspect[ok]), np.log(thick[ok])], axis=1), 4)
-    unique, inverse = np.unique(keys, axis=0, return_inverse=True)
-    idx = np.flatnonzero(ok)
-    if unique.shape[0] > NONLINEAR_RUNS_MAX:
-        why[idx] = (f"{unique.shape[0]} distinct shapes for the nonlinear level, more than the "
-                    f"{NONLINEAR_RUNS_MAX} a population runs")
+    groups = _groups(ok, np.log(aspect), np.log(thick), NONLINEAR_RUNS_MAX,
+                     "the nonlinear level", why) if ok.any() else None
+    if not groups:
         return
-    groups = [idx[inverse.ravel() == k] for k in range(unique.shape[0])]
     # each group's first pore stands for it: the others differ by under 5e-5 in shape
     tasks = [(float(aspect[g[0]]), float(thick[g[0]]), float(fraction), float(rtol))
              for g in groups]
