@@ -603,18 +603,23 @@ def cmd_design(args) -> int:
                                           else "") + ": " + (
         "none on the grid" if low is None else
         f"{low['temperature_C']:g} °C for {readable_duration(low['time_s'])}"))
-    lines += [f"note: {n}" for n in summary["notes"]]
     sys.stdout.write("\n".join(lines) + "\n")
+    for note in summary["notes"]:   # extrapolated laws, states below their Tg
+        sys.stderr.write(f"plgafit: warning: {note}\n")
     return 0
 
 
 def cmd_table(args) -> int:
+    import logging
+
     from plgafit.atomic import check_output
     from plgafit.healing.tablebuild import Grid, build_table
     from plgafit.parallel import cluster
 
     grid = Grid.read(args.grid)
     check_output(args.out)  # before any work: never over an input
+    # a build takes minutes to hours: its progress lines show without -v
+    logging.getLogger("plgafit.healing.tablebuild").setLevel(logging.INFO)
     with cluster(args.workers, args.scheduler) as client:
         data = build_table(grid, args.out, client=client)
     sys.stdout.write(f"wrote {args.out}: {len(grid.aspect)} x {len(grid.thickness)} runs, "
