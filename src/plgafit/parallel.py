@@ -60,8 +60,10 @@ def cluster(workers: int | None = None, scheduler: str | None = None) -> Iterato
             client.close()
         return
     # one thread per worker process: the tasks are numpy-heavy and hold the GIL in places
+    # no dashboard, and the scheduler's HTTP routes on a free port: two clusters on one
+    # machine (two commands, or two test processes) must not meet on Dask's default 8787
     with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                      dashboard_address=None, scheduler_kwargs={"dashboard": False}) as local, \
+                      dashboard_address=":0", scheduler_kwargs={"dashboard": False}) as local, \
             Client(local) as client:
         yield client
 
