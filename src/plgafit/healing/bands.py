@@ -191,6 +191,11 @@ class MaterialUncertainty:
             out[:, idx] += z
         return out
 
+    def physical(self, params: np.ndarray) -> np.ndarray:
+        """Which parameter rows are a material: γ and every modulus above 0."""
+        cols = [self._index(x) for x in ("gamma", "E_r", "E_s") if x in self.names]
+        return np.all(params[:, cols] > 0, axis=1)
+
     def linear(self, T) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(ln t shift, σ of ln t, Welch-Satterthwaite dof) at each T, first order."""
         T = np.atleast_1d(np.asarray(T, dtype=float))
@@ -230,8 +235,7 @@ def _material_draws(mu: MaterialUncertainty, n: int, seed) -> np.ndarray:
     """``n`` draws of the material, less those with γ or a modulus at or below 0 (not a
     material)."""
     draws = mu.draws(n, np.random.default_rng(seed))
-    cols = [mu._index(x) for x in ("gamma", "E_r", "E_s") if x in mu.names]
-    return draws[np.all(draws[:, cols] > 0, axis=1)]
+    return draws[mu.physical(draws)]
 
 
 def _quantiles(values: np.ndarray, bands) -> tuple[np.ndarray, dict, dict]:
@@ -533,8 +537,7 @@ class CoupledUncertainty:
         parts, keep = [], np.ones(n, dtype=bool)
         for m in (*self.states, self.rate):
             d = m.draws(n, rng)
-            cols = [m._index(x) for x in ("gamma", "E_r", "E_s") if x in m.names]
-            keep &= np.all(d[:, cols] > 0, axis=1) if cols else True
+            keep &= m.physical(d)
             parts.append(d)
         return np.concatenate(parts, axis=1)[keep]
 

@@ -175,7 +175,7 @@ def design_process(card: dict, population: PorePopulation, *, temperatures, seal
     total = float(round(population.weight.sum())) if boot else float(population.weight.sum())
     cum = np.cumsum(w, axis=1) / total                             # (d, covered pores)
     # each draw's reduced time to seal: its seal-quantile of ξ
-    k = np.array([np.searchsorted(c, seal * (1 - 1e-12)) for c in cum])
+    k = np.sum(cum < seal * (1 - 1e-12), axis=1)      # each row's first index reaching it
     xi_seal = xi_sorted[np.minimum(k, xi_sorted.size - 1)]
     kind, model = _material(card, mode)
     law = FlowLaw.from_card(card)
@@ -192,8 +192,7 @@ def design_process(card: dict, population: PorePopulation, *, temperatures, seal
         notes += AnnealedMaterial.from_card(card).check(TemperatureHistory.isothermal(T.min()))
     params = model.draws(draws, rng)
     if kind == "rescale":
-        cols = [model.names.index(x) for x in ("gamma", "E_r", "E_s") if x in model.names]
-        params = params[np.all(params[:, cols] > 0, axis=1)]
+        params = params[model.physical(params)]
     n = params.shape[0]            # draws with a non-physical γ or modulus are left out
     xi_seal, cum = xi_seal[:n], cum[:n]
     grid = np.geomspace(xi_sorted[0], xi_sorted[-1] * (1 + 1e-9), _XI_POINTS) \

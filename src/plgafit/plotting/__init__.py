@@ -338,18 +338,22 @@ def _healing_figure(entries: list[dict]):
     return fig
 
 
-def fit_figures(fits: dict) -> list[tuple[str, bytes]]:
-    """``(file name, PNG bytes)`` of every drawable fit."""
-    out = []
+def _fit_plots(fits: dict):
+    """(file stem, kind, fit, figure or None) of every fit, and of the loss peaks a sweep fit
+    holds, one figure at a time."""
     for name, fit in fits.items():
         items = fit if isinstance(fit, list) else [fit]
         for i, f in enumerate(items):
-            figs = [(f"{name}_{i}" if len(items) > 1 else name, plot_fit(name, f))]
+            yield (f"{name}_{i}" if len(items) > 1 else name), name, f, plot_fit(name, f)
             peaks = getattr(f, "details", {}).get("loss_peaks")
             if peaks:
-                figs.append(("loss_peaks", plot_loss_peaks(peaks)))
-            out += [(f"{stem}.png", figure_png(fig)) for stem, fig in figs if fig is not None]
-    return out
+                yield "loss_peaks", "loss_peaks", f, plot_loss_peaks(peaks)
+
+
+def fit_figures(fits: dict) -> list[tuple[str, bytes]]:
+    """``(file name, PNG bytes)`` of every drawable fit."""
+    return [(f"{stem}.png", figure_png(fig)) for stem, _, _, fig in _fit_plots(fits)
+            if fig is not None]
 
 
 def save_fit_figures(fits: dict, folder: str | Path) -> list[Path]:
@@ -473,24 +477,19 @@ def report_figures(fits: dict) -> list[tuple[str, str, bytes]]:
     from types import SimpleNamespace
 
     out = []
-    for name, fit in fits.items():
-        items = fit if isinstance(fit, list) else [fit]
-        for f in items:
-            figs = [(name, plot_fit(name, f))]
-            if name == "stress_relaxation":
-                arr = f.details["arrhenius"]
-                figs.append(("stress_relaxation_arrhenius", plot_arrhenius(
-                    SimpleNamespace(values=arr["values"], details=arr["details"]),
-                    title="tau_m of the stress relaxation (Arrhenius, Eq. 2)")))
-            peaks = getattr(f, "details", {}).get("loss_peaks")
-            if peaks:
-                figs.append(("loss_peaks", plot_loss_peaks(peaks)))
-            for key, fig in figs:
-                if fig is None:
-                    continue
-                title = _TITLES.get(key, key)
-                if key == "tga":
-                    where = Path(f.details.get("source_path") or "").name
-                    title += f": {where}" if where else ""
-                out.append((title, _CAPTIONS.get(key, ""), figure_png(fig)))
+    for _, kind, f, fig in _fit_plots(fits):
+        figs = [(kind, fig)]
+        if kind == "stress_relaxation":
+            arr = f.details["arrhenius"]
+            figs.append(("stress_relaxation_arrhenius", plot_arrhenius(
+                SimpleNamespace(values=arr["values"], details=arr["details"]),
+                title="tau_m of the stress relaxation (Arrhenius, Eq. 2)")))
+        for key, shown in figs:
+            if shown is None:
+                continue
+            title = _TITLES.get(key, key)
+            if key == "tga":
+                where = Path(f.details.get("source_path") or "").name
+                title += f": {where}" if where else ""
+            out.append((title, _CAPTIONS.get(key, ""), figure_png(shown)))
     return out

@@ -76,18 +76,29 @@ def _display(value: float, stderr: float | None, unit: str) -> tuple[float, floa
     return value * k + off, None if stderr is None else stderr * k, shown
 
 
-def _quantities(node, path: str):
-    """(JSON pointer, quantity) of every ``{"value", "unit", ...}`` under ``node``."""
+def _walk(node, path: str, found):
+    """(JSON pointer, dict) of every dict under ``node`` for which ``found(dict)`` holds,
+    not looking inside those, nor inside the card's fits, inputs and generator."""
     if isinstance(node, dict):
-        if "value" in node and "unit" in node:
+        if found(node):
             yield path, node
             return
         for key, child in node.items():
             if key not in ("fits", "inputs", "generator"):
-                yield from _quantities(child, f"{path}/{key}")
+                yield from _walk(child, f"{path}/{key}", found)
     elif isinstance(node, list):
         for i, child in enumerate(node):
-            yield from _quantities(child, f"{path}/{i}")
+            yield from _walk(child, f"{path}/{i}", found)
+
+
+def _quantities(node, path: str):
+    """(JSON pointer, quantity) of every ``{"value", "unit", ...}`` under ``node``."""
+    return _walk(node, path, lambda n: "value" in n and "unit" in n)
+
+
+def _groups(node, path: str):
+    """(JSON pointer, group) of every Arrhenius group under ``node``."""
+    return _walk(node, path, lambda n: {"Q", "T_ref", "at_T_ref"} <= n.keys())
 
 
 def quantity_table(card: dict):
@@ -142,19 +153,6 @@ def summary_table(card: dict):
             rows.append({"property": f"{label}: activation energy Q", "value": v,
                          "stderr": se, "unit": unit, "dof": g["Q"].get("dof")})
     return pd.DataFrame(rows, columns=["property", "value", "stderr", "unit", "dof"])
-
-
-def _groups(node, path: str):
-    if isinstance(node, dict):
-        if {"Q", "T_ref", "at_T_ref"} <= node.keys():
-            yield path, node
-            return
-        for key, child in node.items():
-            if key != "fits":
-                yield from _groups(child, f"{path}/{key}")
-    elif isinstance(node, list):
-        for i, child in enumerate(node):
-            yield from _groups(child, f"{path}/{i}")
 
 
 # ---- per-temperature tables, from the card ------------------------------------------------------
