@@ -37,6 +37,8 @@ BENCHMARKS = {
                    "the main job on the paper-sized campaign, by phase"),
     "scaling": ("scaling.py", [], ["--quick"],
                 "load and fit of a relaxation file from 10^3 to 10^7 rows: time and memory"),
+    "hostile_inputs": ("hostile_inputs.py", [], ["--quick"],
+                       "megabyte lines and headers: load time at two sizes"),
     "loader": ("loader_benchmark.py", [], ["--rows", "200000", "--repeat", "2"],
                "plgafit.io.load against a bare pandas.read_csv"),
     "startup": ("cli_startup.py", ["--markdown"], ["--markdown", "--quick"],
@@ -60,6 +62,8 @@ BENCHMARKS = {
 _WATCHED = {
     "card_scale": r"whole process[^|]*\| ([0-9.]+)",
     "healing_linear": r"\n\| ([0-9.]+) \| (?:met|missed) \|",
+    "hostile_inputs": r"Slowest load at n = [0-9,]+ B: ([0-9.]+) s",
+    "healing_bands": r"well under 1 s: ([0-9.]+) ms",
 }
 
 

@@ -452,8 +452,10 @@ def test_coverage_factor_is_the_student_quantile_over_the_normal_one(dof, k):
     from plgafit.card import coverage_factor
 
     # closed forms of the t distribution's quantile for ν = 1 (Cauchy) and ν = 2; Φ(2) =
-    # 0.977249868051821 to 15 digits, so 1e-12 is the rounding of these expressions
-    assert coverage_factor(dof) == pytest.approx(k, rel=1e-12)
+    # 0.977249868051821 to 15 digits, so these expressions hold to ~1e-14. scipy's t.ppf is
+    # within 1e-12 of them from 1.17 on but 1.8e-11 off at ν = 1 on scipy 1.11 (the lowest
+    # allowed): 1e-10 holds every allowed scipy, far below the 2-3 digits a stderr is quoted to
+    assert coverage_factor(dof) == pytest.approx(k, rel=1e-10)
 
 
 def test_inputs_record_how_each_file_was_parsed_and_its_rows(shipped):

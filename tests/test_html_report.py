@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from python_calamine import CalamineWorkbook
 
 from plgafit.constants import ZERO_CELSIUS
 from plgafit.errors import ExtrapolationWarning, PlgafitWarning
@@ -131,7 +132,14 @@ def test_csv_and_excel_tables_agree_and_carry_units(made):
     card, out = made
     folder = out / "tables"
     csvs = sorted(folder.glob("*.csv"))
-    sheets = pd.read_excel(folder / "tables.xlsx", sheet_name=None, engine="calamine")
+    # read by calamine (openpyxl wrote it), through the reader itself: pandas has its engine
+    # only from 2.2
+    book = CalamineWorkbook.from_path(str(folder / "tables.xlsx"))
+    sheets = {}
+    for name in book.sheet_names:
+        rows = book.get_sheet_by_name(name).to_python()
+        sheets[name] = pd.DataFrame([[None if v == "" else v for v in r] for r in rows[1:]],
+                                    columns=rows[0])  # an empty cell is NaN, as in read_excel
     assert len(sheets) == len(csvs)
     for path in csvs:
         first = path.read_text(encoding="utf-8").splitlines()[0]

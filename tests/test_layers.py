@@ -153,3 +153,78 @@ def test_each_equation_exception_is_still_needed(where, name):
     import re
 
     assert re.search({e[0]: e[2] for e in EQUATIONS}[name], SOURCES[where])
+
+
+# ------------------------------------------------------------------------------------------------
+# No clock decides a test (issue 17): a wall-time bound fails on a busy machine, whatever the code
+# does. Speed is measured in benchmarks/ and held by its regression guard; a test asserts a count.
+
+TESTS = Path(__file__).resolve().parent
+#: Reads of the clock in time and datetime: their calls are refused in tests/.
+CLOCKS = {"time", "time_ns", "perf_counter", "perf_counter_ns", "monotonic", "monotonic_ns",
+          "process_time", "process_time_ns", "thread_time", "thread_time_ns", "clock_gettime",
+          "clock_gettime_ns", "now", "utcnow", "today"}
+#: (file, function) that may read a clock, each with why no assertion depends on it.
+CLOCK_EXCEPTIONS = {
+    ("io/test_fuzz_loaders.py", "run_campaign"):
+        "times each load for the campaign's printed table (--report); nothing asserts on it",
+}
+
+
+def _clock_reads(tree: ast.AST):
+    """(line, enclosing function, call) of every clock read in ``tree``."""
+    imported = {a.asname or a.name for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)
+                and n.module in ("time", "datetime") for a in n.names if a.name in CLOCKS}
+
+    def visit(node, where):
+        for child in ast.iter_child_nodes(node):
+            inner = child.name if isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef)) \
+                else where
+            if isinstance(child, ast.Call):
+                f = child.func
+                if (isinstance(f, ast.Attribute) and f.attr in CLOCKS
+                        and isinstance(f.value, (ast.Name, ast.Attribute))
+                        and ast.unparse(f.value).split(".")[-1] in ("time", "datetime", "date")) \
+                        or (isinstance(f, ast.Name) and f.id in imported):
+                    yield child.lineno, where, ast.unparse(f)
+            yield from visit(child, inner)
+
+    yield from visit(tree, "<module>")
+
+
+def _hypothesis_deadlines(tree: ast.AST):
+    """Lines of a Hypothesis ``deadline=`` that is not None (a clock inside Hypothesis)."""
+    for node in ast.walk(tree):
+        if isinstance(node, ast.keyword) and node.arg == "deadline" and not (
+                isinstance(node.value, ast.Constant) and node.value.value is None):
+            yield node.value.lineno
+
+
+TEST_FILES = sorted(TESTS.rglob("*.py"))
+
+
+@pytest.mark.parametrize("path", TEST_FILES, ids=[str(p.relative_to(TESTS)) for p in TEST_FILES])
+def test_no_test_reads_a_clock_to_decide(path):
+    rel = str(path.relative_to(TESTS))
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    reads = [f"line {line}: {call}() in {where}" for line, where, call in _clock_reads(tree)
+             if (rel, where) not in CLOCK_EXCEPTIONS]
+    assert not reads, f"{rel} reads a clock (measure speed in benchmarks/): {reads}"
+    deadlines = list(_hypothesis_deadlines(tree))
+    assert not deadlines, f"{rel}: Hypothesis deadline on lines {deadlines}; give deadline=None"
+
+
+@pytest.mark.parametrize("code", [
+    "import time\ndef test_a():\n    t = time.perf_counter()\n",
+    "from time import monotonic as m\ndef test_a():\n    assert m() < 5\n",
+    "import datetime as dt\ndef test_a():\n    dt.datetime.now()\n",
+])
+def test_the_clock_rule_catches_a_timed_test(code):
+    assert [where for _, where, _ in _clock_reads(ast.parse(code))] == ["test_a"]
+
+
+@pytest.mark.parametrize("where", list(CLOCK_EXCEPTIONS))
+def test_each_clock_exception_is_still_needed(where):
+    rel, function = where
+    tree = ast.parse((TESTS / rel).read_text(encoding="utf-8"))
+    assert function in {w for _, w, _ in _clock_reads(tree)}

@@ -19,7 +19,7 @@ from pathlib import Path
 import lmfit
 import numpy as np
 import pytest
-from scipy.optimize import least_squares, leastsq
+from scipy.optimize import leastsq
 
 from plgafit.fitting.solvent import (
     fit_solvent_escape,
@@ -122,22 +122,26 @@ def _naive_residual(b, x, y):
     return b[0] * (1.0 - np.exp(-b[1] * x)) - y
 
 
-def test_boxbod_start1_lm_is_refused():
-    # N2. With a finite-difference Jacobian, scipy's Levenberg-Marquardt stops at b1 = 172.5
-    # (the mean of y), b2 ≈ 111, RSS 8.37 × the certified minimum, and reports success
-    # (measured on scipy 1.17.1; the shared README saw b2 ≈ 88 with another variant). There
-    # exp(−b2 x) ≤ 6e-49, so b2 has no effect: plgafit's trust check must refuse it.
+def test_boxbod_start1_lm_stopping_point_is_refused():
+    # N2. With a finite-difference Jacobian, scipy's Levenberg-Marquardt from start1 stops at
+    # b1 = 172.5 (the mean of y), b2 ≈ 111, RSS 8.37 × the certified minimum, and reports success
+    # (measured on scipy 1.17.1; scipy 1.11 happens to reach the minimum, the shared README saw
+    # b2 ≈ 88 with another variant). Where the solver stops is scipy's business; that point is
+    # plgafit's: exp(−b2 x) ≤ 6e-49 there, so b2 has no effect and the trust check must refuse it
     d = _load("BoxBOD")
     x, y = _xy(d)
     rss_min = d["certified"]["residual_sum_of_squares"]
+    b = np.array([y.mean(), 111.0])
+    assert y.mean() == pytest.approx(172.5, rel=1e-12)  # BoxBOD's six y values
     with np.errstate(all="ignore"):
-        r = least_squares(_naive_residual, d["start_values"]["start1"], args=(x, y),
-                          method="lm")
-    assert r.success  # the trap: the solver itself is satisfied
-    assert 2 * r.cost > 5 * rss_min  # ... at a point far from the minimum (8.37 × measured)
-    for J in (r.jac, solvent_loss_jacobian(x, *r.x)):  # its own FD Jacobian, or the analytic one
-        check = trust_check(J, r.x, residual=r.fun, names=("b1", "b2"),
-                            converged=bool(r.success))
+        fun = _naive_residual(b, x, y)
+        # the solver's own kind of Jacobian: forward differences, step √eps relative
+        step = np.sqrt(np.finfo(float).eps) * np.abs(b)
+        fd = np.column_stack([(_naive_residual(b + h, x, y) - fun) / h[k]
+                              for k, h in enumerate(np.diag(step))])
+    assert np.sum(fun ** 2) > 5 * rss_min  # far from the minimum (8.37 × there)
+    for J in (fd, solvent_loss_jacobian(x, *b)):  # differenced, or the analytic one
+        check = trust_check(J, b, residual=fun, names=("b1", "b2"), converged=True)
         assert not check.trustworthy
         assert "not trustworthy: singular jacobian" in check.flags
         assert check.no_effect == ("b2",)

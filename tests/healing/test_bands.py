@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import copy
 import math
-import time
 import warnings
 
 import numpy as np
@@ -130,13 +129,10 @@ def test_the_band_is_the_same_law_at_any_reference_temperature_and_wider_without
     assert np.all(sd_indep > 3.0 * sd)
 
 
-def test_ten_thousand_draws_at_seven_temperatures_take_well_under_a_second(card):
-    # issue 11 §3: at least 10,000 draws per temperature well under a second; the draws are
-    # vectorised, so the bar is 0.2 s (measured about 10 ms here, the bar allows a slow CI)
-    healing_time_bands(card, [1.0], T_LAB, n=10_000)  # warm up the imports
-    start = time.perf_counter()
+def test_ten_thousand_draws_at_seven_temperatures_keep_almost_every_draw(card):
+    # issue 11 §3 asks 10,000 draws per temperature well under a second: that speed is measured
+    # by benchmarks/healing_bands.py and held by its regression guard, not by a clock here
     out = healing_time_bands(card, [1.0, 2.0], T_LAB, n=10_000)
-    assert time.perf_counter() - start < 0.2
     # draws with γ or a modulus ≤ 0 are left out: γ's dof is 1 (two films), so its draws are
     # Cauchy and P(γ ≤ 0) = 1/2 − atan(1/0.0081)/π = 0.26 %; 1 % is the bar
     assert out["n"] >= 9_900

@@ -10,14 +10,13 @@ from __future__ import annotations
 import io
 import json
 import math
-import time
 
 import numpy as np
 import pytest
-from scipy.integrate import quad
+from scipy.integrate import quad, trapezoid
 
 from plgafit.errors import FitError, HealingError, PlgafitError
-from plgafit.healing import FlowLaw, PoreGeometry, TemperatureHistory, heal, table
+from plgafit.healing import FlowLaw, PoreGeometry, TemperatureHistory, film, heal, table
 
 FIG9 = PoreGeometry(a0=2.5e-6, b0=7e-6, H0=25e-6)   # a0/b0 = 2.5/7, H0/b0 = 25/7
 
@@ -29,14 +28,14 @@ def nonlinear():
                 level="nonlinear", rtol=0.01)
 
 
-def test_fixed_rate_over_ten_decades_is_exactly_reduced_time(nonlinear):
+def test_fixed_rate_over_ten_decades_is_exactly_reduced_time(nonlinear, monkeypatch):
     xi = np.array(nonlinear.xi)
+    # one dimensionless solution serves every rate: the run is cached, not repeated, so the
+    # free-boundary solver is never called again (a count, which no machine load changes)
+    monkeypatch.setattr(film, "simulate", lambda *a, **k: pytest.fail("solved again"))
     for rate in (1e-19, 1e-14, 1e-9):
-        t0 = time.perf_counter()
         res = heal(FIG9, FlowLaw(gamma_over_eta=rate), TemperatureHistory.isothermal(330.0),
                    fractions=(0.5, 0.85), level="nonlinear", rtol=0.01)
-        # one dimensionless solution serves every rate: the run is cached, not repeated
-        assert time.perf_counter() - t0 < 0.5
         # t = ξ/(γ/η) to round-off (PHYSICS.md §3)
         np.testing.assert_allclose(res.t_s, xi / rate, rtol=1e-12)
         assert np.all(np.isfinite(res.curve_t)) and np.all(np.isfinite(res.curve_depth))
@@ -84,7 +83,7 @@ def test_profiles_at_requested_times(profiled):
         # liquid volume under the profile: conserved (free slip). The drift of this run is
         # below 1e-3 V0, and V0 is 1/536 of the liquid in the wall, so 2e-4 of the liquid is
         # what the trapezoid rule on the nodes (second order, ~60 nodes) leaves
-        V = np.trapezoid(z * 2 * math.pi * r, r)
+        V = trapezoid(z * 2 * math.pi * r, r)
         S0 = 10 * FIG9.a0
         V_init = math.pi * S0**2 * FIG9.H0 - FIG9.V0
         assert V == pytest.approx(V_init, rel=2e-4)

@@ -959,17 +959,12 @@ def test_F14_a_character_that_only_looks_numeric_is_named_at_its_cell(inputs, ce
     assert "not a number" in str(exc)
 
 
-def test_F14_a_header_of_megabytes_is_refused_in_linear_time(inputs):
+def test_F14_a_header_of_megabytes_is_refused_with_a_short_message(inputs):
     # issue 10: a 4 MB line took 18 s; each alias lookup normalised the whole name again
-    import time
-
     name = "angle " * 700_000
     path = inputs.write("long.csv", CA_KIND + name + "\n" + "70.5\n71.0\n")
-    started = time.perf_counter()
-    with pytest.raises(LoaderError) as caught:
+    with pytest.raises(LoaderError) as caught:  # its time: benchmarks/hostile_inputs.py
         inputs.load(path)
-    # ~0.3 s here for 4.2 MB; 5 s fails the quadratic behaviour (18 s) with room for CI
-    assert time.perf_counter() - started < 5.0
     assert len(str(caught.value)) < 1000  # the name is shortened, not printed whole
 
 
@@ -990,27 +985,20 @@ def test_F9_units_in_a_second_row_tell_t_from_T(inputs):
 
 # ================================================================================================
 # Found by the loader stress suite (tests/io/test_fuzz_loaders.py, issue 10 §1). Each test is the
-# smallest input of a failure family the campaign met; the time bounds stand for "never a hang".
-
-#: Wall-time bound of the megabyte inputs below: the fixed code reads each in well under 1 s
-#: here; the code before the fixes needed from 14 s to hours, so 5 s separates the two with room
-#: for a loaded CI machine.
-LINEAR_SECONDS = 5.0
+# smallest input of a failure family the campaign met, and asserts what the load gives. How long
+# these megabyte inputs take (linear, not the quadratic time before the fixes) is measured by
+# benchmarks/hostile_inputs.py and held by its regression guard: a test here reads no clock.
 
 
-def _timed_load(inputs, path, **kwargs):
-    """``inputs.load`` (or the LoaderError it raises) and the wall time it took."""
-    import time
-
-    started = time.perf_counter()
+def _load_or_error(inputs, path, **kwargs):
+    """``inputs.load`` or the LoaderError it raises."""
     try:
-        outcome = inputs.load(path, **kwargs)
+        return inputs.load(path, **kwargs)
     except LoaderError as exc:
-        outcome = exc
-    return outcome, time.perf_counter() - started
+        return exc
 
 
-def test_F14_a_megabyte_of_tiny_numbers_in_an_unused_column_is_scanned_in_linear_time(inputs):
+def test_F14_a_megabyte_of_tiny_numbers_in_an_unused_column_is_skipped(inputs):
     # The V2 scan re-split the whole line and recounted the lines from the start of the file
     # for each of 170,000 exponents below -307: quadratic, minutes for one line.
     note = "1e-999 " * 170_000  # one field: no comma in it
@@ -1018,8 +1006,7 @@ def test_F14_a_megabyte_of_tiny_numbers_in_an_unused_column_is_scanned_in_linear
                                                                               "1.5e-320"))]
     path = inputs.write("tiny_note.csv", sr_text(rows, header=(*SR_HEADER, "note")))
     with pytest.warns(LoaderWarning) as record:
-        m, seconds = _timed_load(inputs, path)
-    assert seconds < LINEAR_SECONDS, seconds
+        m = _load_or_error(inputs, path)
     # The note column is not read; the one subnormal in a read column is still named, on the
     # line after the long one (the line count goes on across it).
     subnormal = [str(w.message) for w in record if "smallest normal" in str(w.message)]
@@ -1031,11 +1018,10 @@ def test_F14_a_megabyte_of_tiny_numbers_in_an_unused_column_is_scanned_in_linear
 @pytest.mark.parametrize(
     "cell", ["7" * 1_000_000 + "x", "1" * 500_000 + "." + "2" * 500_000 + "e"],
     ids=["digits-then-letter", "digits-point-digits-e"])
-def test_F14_a_cell_of_a_million_digits_is_named_in_linear_time(inputs, cell):
+def test_F14_a_cell_of_a_million_digits_is_named(inputs, cell):
     # "\d+\.?\d*" tried every split of the digits before failing: 17 s for 20,000 of them
     path = inputs.write("digits.csv", sr_text(replace_cell(SR_ROWS, 1, 1, cell)))
-    exc, seconds = _timed_load(inputs, path)
-    assert seconds < LINEAR_SECONDS, seconds
+    exc = _load_or_error(inputs, path)
     assert isinstance(exc, LoaderError) and exc.line == 5 and exc.column == "stress", exc
     assert "not a number" in str(exc) and path.name in str(exc)
 
@@ -1054,15 +1040,14 @@ def test_F14_a_cell_of_a_million_digits_is_named_in_linear_time(inputs, cell):
     ],
     ids=["step-title", "column-name", "comment"],
 )
-def test_F14_titles_names_and_comments_of_megabytes_are_read_in_linear_time(inputs, where, text):
+def test_F14_titles_names_and_comments_of_megabytes_are_read(inputs, where, text):
     # each pattern backtracked over the run: O(n^2) in the length of the line
     path = inputs.write("long_text.csv", text)
-    m, seconds = _timed_load(inputs, path)
-    assert seconds < LINEAR_SECONDS, (where, seconds)
+    m = _load_or_error(inputs, path)
     assert_si(m.steps[0].stress, SR_STRESS)  # the rest of the file is read as usual
 
 
-def test_F14_a_ua_signal_name_of_megabytes_is_split_in_linear_time(inputs):
+def test_F14_a_ua_signal_name_of_megabytes_is_split(inputs):
     # the UA name (unit) split backtracked over blanks: O(n^2)
     import tempfile
     from pathlib import Path
@@ -1081,8 +1066,7 @@ def test_F14_a_ua_signal_name_of_megabytes_is_split_in_linear_time(inputs):
                         "Sig3\tWeight (mg)\r\nSig4\tFlow" + " " * 1_000_000 + "x)\r\n")
     data = "".join(row + "\t0\r\n" for row in data.split("\r\n") if row)
     path = inputs.write("ua_long_name.txt", head + "StartOfData\r\n" + data, encoding="cp1252")
-    m, seconds = _timed_load(inputs, path, format="ta_universal")
-    assert seconds < LINEAR_SECONDS, seconds
+    m = _load_or_error(inputs, path, format="ta_universal")
     assert m.kind == "tga_isothermal"
     assert ("mass", "Weight", "mg") in {(c.quantity, c.name, c.unit) for c in m.meta.columns}
 
@@ -1106,12 +1090,11 @@ def test_F7_a_quote_mark_in_the_header_does_not_swallow_data_rows(inputs):
                                rtol=record.rtol)  # the file's own printed precision
 
 
-def test_F7_a_first_row_of_a_million_fields_is_named_at_once(inputs):
+def test_F7_a_first_row_of_a_million_fields_is_named(inputs):
     # pandas made a column of every field of a first row wider than the names before it warned
     path = inputs.write("wide_row.csv", sr_text(replace_cell(SR_ROWS, 0, 3, "40.0" + ",1" *
                                                               1_000_000)))
-    exc, seconds = _timed_load(inputs, path)
-    assert seconds < LINEAR_SECONDS, seconds  # 29 s before, 0.1 s now
+    exc = _load_or_error(inputs, path)
     assert isinstance(exc, LoaderError) and exc.line == 4, exc
     assert "wrong number of fields: 1000004, but 4 columns" in str(exc)
 
@@ -1122,8 +1105,7 @@ def test_F7_a_header_of_150_000_names_is_read_column_selectively(inputs):
     # alias lookups of 150,000 names)
     header = (*SR_HEADER, *(f"x{k}" for k in range(150_000)))
     path = inputs.write("wide_header.csv", sr_text(header=header))
-    exc, seconds = _timed_load(inputs, path)
-    assert seconds < LINEAR_SECONDS, seconds
+    exc = _load_or_error(inputs, path)
     assert isinstance(exc, LoaderError) and exc.line == 4, exc
     assert "wrong number of fields: 4, but 150004 columns" in str(exc)
 

@@ -10,7 +10,8 @@ lines, NULs, CR-only line ends and, for JSON, nodes replaced by values of anothe
 
 The property, for every input (:func:`run_one`): :func:`plgafit.io.load` returns a measurement or
 raises a :class:`~plgafit.errors.PlgafitError` whose message names the file. Nothing else is
-allowed: no other exception, no load slower than :data:`LOAD_SECONDS`, no warning that is not a
+allowed: no other exception, no load still running after :data:`LOAD_SECONDS` (an alarm stops
+it there), no warning that is not a
 :class:`~plgafit.errors.PlgafitWarning` (a numpy RuntimeWarning means a NaN or an overflow
 escaped), no infinite value in a loaded measurement, and no change to the input file or its folder.
 
@@ -611,7 +612,6 @@ class Outcome:
 
     status: str
     detail: str = ""
-    seconds: float = 0.0
 
 
 def _where(exc: BaseException) -> str:
@@ -626,7 +626,6 @@ def run_one(path: Path, data: bytes) -> Outcome:
     folder = sorted(path.parent.iterdir())
     problems = []
     status = "failure"
-    start = time.perf_counter()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
@@ -643,9 +642,6 @@ def run_one(path: Path, data: bytes) -> Outcome:
         else:
             status = "loaded"
             problems += _measurement_problems(m)
-    seconds = time.perf_counter() - start
-    if seconds > LOAD_SECONDS:
-        problems.append(f"load took {seconds:.1f} s")
     for w in caught:
         if not issubclass(w.category, PlgafitWarning):
             problems.append(f"{w.category.__name__} {w.message} at "
@@ -655,8 +651,8 @@ def run_one(path: Path, data: bytes) -> Outcome:
     if sorted(path.parent.iterdir()) != folder:
         problems.append("the load added or removed files next to its input")
     if problems:
-        return Outcome("failure", "; ".join(problems), seconds)
-    return Outcome(status, "", seconds)
+        return Outcome("failure", "; ".join(problems))
+    return Outcome(status, "")
 
 
 def _measurement_problems(m) -> list[str]:
@@ -736,10 +732,11 @@ def run_campaign(family: str, folder: Path, size: int = CAMPAIGN_SIZE) -> Tally:
     tally = Tally(family)
     start = time.perf_counter()
     for case in campaign(family, size):
+        one = time.perf_counter()  # reported in the campaign's table, never asserted
         outcome = run_one(folder / f"input{case.seed.suffix}", case.data())
+        tally.slowest = max(tally.slowest, time.perf_counter() - one)
         (folder / f"input{case.seed.suffix}").unlink()
         tally.inputs += 1
-        tally.slowest = max(tally.slowest, outcome.seconds)
         if outcome.status == "loaded":
             tally.loaded += 1
         elif outcome.status == "refused":
@@ -846,10 +843,9 @@ def test_the_property_tells_every_outcome_apart(tmp_path, monkeypatch, fault):
     expected, fake = _fake_loads(measurement)[fault]
     monkeypatch.setattr(plgafit.io, "load", fake)
     monkeypatch.setattr(sys.modules[__name__], "LOAD_SECONDS", 0.2)  # the hang's bound
-    started = time.perf_counter()
+    # the alarm stops the hang's 30 s sleep at 0.2 s: without it the load would return and the
+    # outcome would not name the overrun
     outcome = run_one(tmp_path / "input.csv", b"1,2\n")
-    # the alarm stops the 30 s sleep at 0.2 s; 5 s allows for a slow machine
-    assert time.perf_counter() - started < 5.0
     if expected in ("loaded", "refused"):
         assert (outcome.status, outcome.detail) == (expected, "")
     else:
