@@ -47,10 +47,8 @@ def _truths(card):
 
 
 @pytest.fixture(scope="module")
-def shipped():
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", PlgafitWarning)
-        return characterize([EXAMPLE])
+def shipped(example):
+    return example.card(), example.fits
 
 
 def test_generating_truth_is_the_papers_table_1():

@@ -20,8 +20,6 @@ import pytest
 from plgafit.card import write_card
 from plgafit.cli import main
 from plgafit.errors import PlgafitWarning
-from plgafit.pipeline import characterize
-from tests.conftest import EXAMPLE
 
 _EXTREMES = [0.0, -1.0, 1e-300, 1e300, 1e308, -1e308, 5e-324, 1e-320, 2.5e6, "1", None, [], {}]
 _BARE_NON_FINITE = re.compile(r"(?<![\w(])[-+]?(?:inf|nan|infinity)(?![\w)])", re.IGNORECASE)
@@ -30,11 +28,8 @@ _HEAL = ["heal", "--volume", "91.6um3", "--aspect", "0.357", "--H0", "25um", "--
 
 
 @pytest.fixture(scope="module")
-def card_text(tmp_path_factory):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", PlgafitWarning)
-        card, _ = characterize([EXAMPLE])
-    path = write_card(card, tmp_path_factory.mktemp("card") / "card.json")
+def card_text(tmp_path_factory, example):
+    path = write_card(example.card(), tmp_path_factory.mktemp("card") / "card.json")
     return path.read_text(encoding="utf-8")
 
 

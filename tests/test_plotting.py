@@ -5,19 +5,16 @@ import warnings
 import pytest
 
 from plgafit.errors import PlgafitWarning
-from plgafit.pipeline import characterize
 from tests.conftest import EXAMPLE
 
 
-def test_every_fit_of_the_example_data_has_a_figure(tmp_path):
+def test_every_fit_of_the_example_data_has_a_figure(tmp_path, example):
     import matplotlib
 
     matplotlib.use("Agg")
     from plgafit.plotting import plot_fit, save_fit_figures
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", PlgafitWarning)
-        _, fits = characterize([EXAMPLE])
+    fits = example.fits
     paths = save_fit_figures(fits, tmp_path / "figs")
     names = {p.stem for p in paths}
     assert {"stress_relaxation", "dma_temperature_sweep", "dma_frequency_sweep", "loss_peaks",
@@ -36,20 +33,18 @@ def test_plot_of_an_unknown_fit_is_none():
 
 
 @pytest.fixture(scope="module")
-def example():
+def fitted(example):
     import matplotlib
 
     matplotlib.use("Agg")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", PlgafitWarning)
-        return characterize([EXAMPLE])
+    return example.card(), example.fits
 
 
-def test_figure_titles_are_words_not_ids_or_paths(example):
+def test_figure_titles_are_words_not_ids_or_paths(fitted):
     # issue 8 §3: titles were raw fit ids ("tga_arrhenius") and file paths
     from plgafit.plotting import plot_fit
 
-    _, fits = example
+    _, fits = fitted
     for name, fit in fits.items():
         for f in fit if isinstance(fit, list) else [fit]:
             fig = plot_fit(name, f)
@@ -62,10 +57,10 @@ def test_figure_titles_are_words_not_ids_or_paths(example):
             assert not any(k in title for k in fits if "_" in k), title
 
 
-def test_the_legend_leaves_the_loss_peaks_visible(example):
+def test_the_legend_leaves_the_loss_peaks_visible(fitted):
     from plgafit.plotting import plot_loss_peaks
 
-    _, fits = example
+    _, fits = fitted
     fig = plot_loss_peaks(fits["dma_frequency_sweep"].details["loss_peaks"])
     fig.canvas.draw()
     ax = fig.axes[0]
@@ -75,10 +70,10 @@ def test_the_legend_leaves_the_loss_peaks_visible(example):
     assert "50, 55, 60, 65 °C" in ax.get_title()  # the temperatures without a peak, named
 
 
-def test_the_contact_angle_figure_explains_its_marks_and_shows_the_drops(example):
+def test_the_contact_angle_figure_explains_its_marks_and_shows_the_drops(fitted):
     from plgafit.plotting import plot_contact_angle
 
-    _, fits = example
+    _, fits = fitted
     fit = fits["contact_angle"]
     ax = plot_contact_angle(fit).axes[0]
     labels = " | ".join(ax.get_legend_handles_labels()[1])
@@ -111,7 +106,7 @@ def test_the_healing_figure_has_a_log_time_axis_and_names_the_datum():
     assert "far free surface" in fig.axes[0].get_title()
 
 
-def test_the_healing_figure_draws_each_band_where_its_time_is(tmp_path, capsys):
+def test_the_healing_figure_draws_each_band_where_its_time_is(tmp_path, capsys, example):
     # heal --band --plot: every band of every time is a horizontal bar at the depth of its
     # fraction, spanning exactly the band's ends (issue 11 §3)
     import json
@@ -119,9 +114,7 @@ def test_the_healing_figure_draws_each_band_where_its_time_is(tmp_path, capsys):
     from plgafit.card import write_card
     from plgafit.cli import main
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", PlgafitWarning)
-        card = characterize([EXAMPLE])[0]
+    card = example.card()
     path = tmp_path / "card.json"
     write_card(card, path)
     argv = ["heal", "--card", str(path), "--volume", "91.6um3", "--aspect", "0.357", "--H0",
@@ -166,12 +159,12 @@ def _points_under_legends(fig) -> list[str]:
     return hidden
 
 
-def test_no_legend_hides_data_in_the_report_figures(example):
+def test_no_legend_hides_data_in_the_report_figures(fitted):
     """Issue 11 §5: legends that hide no data, in every fit figure and the healing figure."""
     from plgafit.plotting import plot_fit, plot_healing_bands, plot_loss_peaks
     from plgafit.report import healing_table
 
-    card, fits = example
+    card, fits = fitted
     figs = [plot_fit(name, f) for name, fit in fits.items()
             for f in (fit if isinstance(fit, list) else [fit])]
     figs.append(plot_loss_peaks(fits["dma_frequency_sweep"].details["loss_peaks"]))

@@ -14,20 +14,17 @@ import numpy as np
 import pytest
 
 from plgafit.constants import ZERO_CELSIUS
-from plgafit.errors import ExtrapolationWarning, PlgafitWarning, UsageError
+from plgafit.errors import ExtrapolationWarning, UsageError
 from plgafit.healing import TemperatureHistory
 from plgafit.healing.annealing import SolventKinetics
-from plgafit.pipeline import characterize
 from tests.conftest import EXAMPLE
 
 R = 8.314462618
 
 
 @pytest.fixture(scope="module")
-def kinetics():
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", PlgafitWarning)
-        card = characterize([EXAMPLE])[0]
+def kinetics(example):
+    card = example.card()
     return SolventKinetics.from_card(card), card
 
 
@@ -104,13 +101,8 @@ ANNEALED = EXAMPLE.parent / "plga-annealed"
 
 
 @pytest.fixture(scope="module")
-def annealed_card():
-    from plgafit.pipeline import Anneal
-
-    states = [Anneal(h, ZERO_CELSIUS + 65.0, (ANNEALED / f"{h:g}h_65C",)) for h in (0.5, 1, 2)]
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", PlgafitWarning)
-        return characterize([EXAMPLE], annealed=states)[0]
+def annealed_card(annealed_example):
+    return annealed_example.card()
 
 
 @pytest.fixture(scope="module")

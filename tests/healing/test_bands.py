@@ -10,25 +10,20 @@ from __future__ import annotations
 
 import copy
 import math
-import warnings
 
 import numpy as np
 import pytest
 
 from plgafit.constants import ZERO_CELSIUS
-from plgafit.errors import PlgafitWarning, UsageError
+from plgafit.errors import UsageError
 from plgafit.healing.bands import MaterialUncertainty, healing_time_bands
-from plgafit.pipeline import characterize
-from tests.conftest import EXAMPLE
 
 T_LAB = ZERO_CELSIUS + np.arange(40.0, 71.0, 5.0)
 
 
 @pytest.fixture(scope="module")
-def card():
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", PlgafitWarning)
-        return characterize([EXAMPLE])[0]
+def card(example):
+    return example.card()
 
 
 def _normal_small(card, scale=1.0):

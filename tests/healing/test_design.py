@@ -22,8 +22,6 @@ from plgafit.healing import FlowLaw, TemperatureHistory
 from plgafit.healing.bands import MaterialUncertainty
 from plgafit.healing.design import design_process
 from plgafit.healing.population import PorePopulation, heal_population
-from plgafit.pipeline import characterize
-from tests.conftest import EXAMPLE
 
 #: The paper's Fig. 9 pore (V0 = 91.6 µm³, a0/b0 = 2.5/7) with a 30 % spread in size.
 POP = PorePopulation.lognormal(2.5e-6, 1.3, aspect=2.5 / 7, H0=25e-6, n=2000, seed=None)
@@ -31,10 +29,8 @@ TEMPS = ZERO_CELSIUS + np.arange(40.0, 66.0, 2.0)
 
 
 @pytest.fixture(scope="module")
-def card():
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", PlgafitWarning)
-        return characterize([EXAMPLE])[0]
+def card(example):
+    return example.card()
 
 
 def _card_of(card: dict, mu: MaterialUncertainty, row: np.ndarray) -> dict:
@@ -110,14 +106,8 @@ def test_a_population_the_levels_cannot_cover_is_refused(card):
         design_process(card, POP, temperatures=TEMPS, seal=1.2)
 
 
-def test_the_coupled_design_of_the_annealed_card_is_later_than_the_unannealed(card):
-    from plgafit.pipeline import Anneal
-
-    states = [Anneal(h, ZERO_CELSIUS + 65.0, (EXAMPLE.parent / "plga-annealed" / f"{h:g}h_65C",))
-              for h in (0.5, 1, 2)]
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", PlgafitWarning)
-        annealed = characterize([EXAMPLE], annealed=states)[0]
+def test_the_coupled_design_of_the_annealed_card_is_later_than_the_unannealed(annealed_example):
+    annealed = annealed_example.card()
     temps = ZERO_CELSIUS + np.array([50.0, 60.0])
     none = design_process(annealed, POP, temperatures=temps, mode="none", draws=400)
     coupled = design_process(annealed, POP, temperatures=temps, mode="coupled", draws=400)

@@ -274,16 +274,8 @@ def test_linear_level_stress_cases_are_finite_and_ordered(rate_m_s, H_over_a0):
     np.testing.assert_allclose(t * rate_m_s, np.array(ref.t_s), rtol=1e-12)
 
 
-def test_heal_from_the_material_card():
-    import warnings
-
-    from plgafit.errors import PlgafitWarning
-    from plgafit.pipeline import characterize
-    from tests.conftest import EXAMPLE
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", PlgafitWarning)
-        card, _ = characterize([EXAMPLE])
+def test_heal_from_the_material_card(example):
+    card = example.card()
     law = FlowLaw.from_card(card)
     v = card["viscoelastic"]
 

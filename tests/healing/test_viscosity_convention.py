@@ -20,18 +20,15 @@ from plgafit.errors import PlgafitWarning
 from plgafit.export import read, write
 from plgafit.healing import FlowLaw, PoreGeometry, TemperatureHistory, heal
 from plgafit.healing.viscoelastic import viscoelastic_healing_times
-from plgafit.pipeline import characterize, prony_at
-from tests.conftest import EXAMPLE
+from plgafit.pipeline import prony_at
 
 # The Fig. 9 pore (V0 = 91.6 µm³, a0/b0 = 2.5/7) on a 25 µm film (PHYSICS.md §5: H0 is ours)
 FIG9 = PoreGeometry.from_volume(91.6e-18, 2.5 / 7.0, 25e-6)
 
 
 @pytest.fixture(scope="module")
-def card():
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", PlgafitWarning)
-        return characterize([EXAMPLE])[0]
+def card(example):
+    return example.card()
 
 
 def _exported(card, T):
