@@ -103,7 +103,8 @@ def main(argv: list[str] | None = None) -> int:
         records = generate_dataset(folder, truth=state_truth(hours), protocol=PROTOCOL,
                                    seed=args.seed + 1 + k, kinds=KINDS)
         manifest[folder_name(hours)] = [r.path.name for r in records]
-    write_text_atomic(args.outdir / "README.md", readme_text(args.seed))
+    # data documentation, shipped with the data: not listed as an output of plgafit
+    write_text_atomic(args.outdir / "README.md", readme_text(args.seed), own=False)
     log.info("%s", json.dumps(manifest))
     return 0
 

@@ -172,18 +172,19 @@ def test_an_unexpected_exception_is_one_line_and_writes_nothing(data, monkeypatc
 
 # issue 10 §1: output safety under a full disk, a refused folder, a kill, and a second writer
 def _leftovers(folder):
-    return sorted(p.name for p in folder.iterdir() if p.name.endswith(".tmp"))
+    return sorted(p.name for p in folder.iterdir()
+                  if p.name.endswith(".tmp") or p.name.startswith(".plgafit-journal"))
 
 
 @pytest.mark.parametrize(("where", "error"), [
     ("os.fsync", OSError(errno.ENOSPC, "No space left on device")),
-    ("tempfile.mkstemp", PermissionError(errno.EACCES, "Permission denied")),
+    ("os.fchmod", PermissionError(errno.EACCES, "Permission denied")),
 ])
 def test_a_full_disk_or_a_refused_folder_names_the_path_and_keeps_the_old_file(
         card, tmp_path, capsys, monkeypatch, where, error):
     # the failures of a real disk, raised where the OS raises them: the temporary file goes, the
     # old export stays byte for byte, and the message names the path as given (as root, a real
-    # read-only folder cannot be made, hence the refused mkstemp)
+    # read-only folder cannot be made, hence the refused chmod of the new file)
     out = tmp_path / "p.csv"
     assert main(["export-prony", str(card), "--format", "csv", "-o", str(out)]) == 0
     before = out.read_bytes()
@@ -221,7 +222,8 @@ def _whole(data: bytes) -> bool:
 @pytest.mark.slow
 def test_a_write_killed_at_any_moment_leaves_the_old_file_or_a_whole_new_one(tmp_path):
     # SIGKILL gives no chance to clean up: the target must still be one whole version (the
-    # rename is atomic); a hidden temporary file may stay behind, which a folder walk skips
+    # rename is atomic); a hidden temporary file and a journal may stay behind until the next
+    # write into the folder
     target = tmp_path / "card.json"
     target.write_bytes(b"o" * (1 << 20) + b"0")
     for delay in np.linspace(0.05, 0.6, 12):
@@ -230,6 +232,11 @@ def test_a_write_killed_at_any_moment_leaves_the_old_file_or_a_whole_new_one(tmp
         proc.send_signal(signal.SIGKILL)
         proc.wait()
         assert _whole(target.read_bytes()), f"a torn file after a kill at {delay:.2f} s"
+    # the next write recovers what the kills left: no temporary file, no journal (O7)
+    from plgafit.atomic import write_bytes_atomic
+
+    write_bytes_atomic(target, b"o" * (1 << 20) + b"1")
+    assert _leftovers(tmp_path) == []
 
 
 @pytest.mark.slow

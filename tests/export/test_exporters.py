@@ -310,7 +310,8 @@ def test_atomic_write_leaves_only_the_file(tmp_path, fmt):
     target.write_text("old contents\n")
     text = write(DRY, fmt, target)
     assert target.read_text(encoding="utf-8") == text
-    assert sorted(p.name for p in tmp_path.iterdir()) == [target.name]
+    # the file, and the manifest that lists it as plgafit's (plgafit.atomic): no temporary file
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".plgafit-outputs.json", target.name]
     back = read(target.read_text(encoding="utf-8"), fmt)
     assert _param_errors(back, DRY) < 1e-13 and back.temperature == DRY.temperature
 

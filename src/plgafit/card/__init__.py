@@ -21,7 +21,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from plgafit.atomic import write_text_atomic
+from plgafit.atomic import open_input, write_text_atomic
 from plgafit.errors import CardError
 
 __all__ = [
@@ -46,6 +46,9 @@ TEMPERATURE_RANGE = (50.0, 1000.0)
 SCHEMA_NAME = "plgafit.material-card"
 SCHEMA_VERSION = 1
 _SCHEMA_FILE = "material-card-1.schema.json"
+#: Largest card read, bytes: a card of many annealed states and Prony terms is a few hundred
+#: kB, and parsing costs about 120 bytes of memory per byte of a long string (F15)
+CARD_CAP = 16 << 20
 
 
 def schema() -> dict:
@@ -290,12 +293,14 @@ def parse_card(text: str, where: str | os.PathLike = "<card>") -> dict:
 def load_card(path: str | os.PathLike) -> dict:
     """Read, parse (:func:`parse_card`) and validate (:func:`validate_card`) a card."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise CardError(f"{path}: cannot read the card: {exc.strerror or exc}") from None
-    except UnicodeDecodeError as exc:
-        raise CardError(f"{path}: not UTF-8 at byte offset {exc.start}") from None
+    with open_input(path, cap=CARD_CAP,
+                    fail=lambda why: CardError(f"{path}: not a material card: {why}")) as fh:
+        try:
+            text = fh.read().decode("utf-8")
+        except OSError as exc:
+            raise CardError(f"{path}: cannot read the card: {exc.strerror or exc}") from None
+        except UnicodeDecodeError as exc:
+            raise CardError(f"{path}: not UTF-8 at byte offset {exc.start}") from None
     doc = parse_card(text, path)
     validate_card(doc, path)
     return doc
@@ -313,4 +318,5 @@ def card_text(doc: dict, where: str | os.PathLike = "<card>") -> str:
 
 def write_card(doc: dict, path: str | os.PathLike) -> Path:
     """Validate, then write atomically (:mod:`plgafit.atomic`: never over an input)."""
-    return write_text_atomic(path, card_text(doc, path))
+    # a card is known as plgafit's by its "schema": no manifest entry needed beside it
+    return write_text_atomic(path, card_text(doc, path), own=False)

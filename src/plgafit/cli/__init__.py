@@ -52,10 +52,14 @@ def _cluster_options(p) -> None:
 def _inputs(args) -> list[str]:
     """The files and folders a command reads: no output may replace one of them."""
     out: list[str] = []
-    for name in ("paths", "card", "history", "data", "population", "batch", "grid", "table"):
+    for name in ("paths", "path", "card", "history", "data", "population", "batch", "grid",
+                 "table"):
         value = getattr(args, name, None)
         if value:
             out += value if isinstance(value, list) else [value]
+    # card --annealed HOURS@TEMP=DIR: each state's folder
+    out += [text.split("=", 1)[1] for text in getattr(args, "annealed", None) or ()
+            if "=" in text]
     return out
 
 

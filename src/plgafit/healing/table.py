@@ -124,13 +124,14 @@ def read(path) -> MasterCurves:
     LoaderError
         For a file that is not such a table (the error names the key).
     """
-    from pathlib import Path
 
+    from plgafit.atomic import read_input
     from plgafit.errors import LoaderError
 
+    raw = read_input(path, cap=64 << 20, fail=lambda why: LoaderError(path, why))
     try:
-        data = json.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, ValueError) as exc:
+        data = json.loads(raw.decode("utf-8"))
+    except (ValueError, RecursionError) as exc:
         raise LoaderError(path, f"not a master-curve table: {exc}") from None
     if not isinstance(data, dict) or data.get("schema") != "plgafit.master-curves/1":
         raise LoaderError(path, "/schema: 'plgafit.master-curves/1' (from plgafit table "

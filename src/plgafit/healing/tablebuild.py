@@ -76,9 +76,12 @@ class Grid:
         LoaderError
             For a file that is not such JSON (the error names the key).
         """
+        from plgafit.atomic import read_input
+
+        raw = read_input(path, cap=1 << 20, fail=lambda why: LoaderError(path, why))
         try:
-            doc = json.loads(Path(path).read_text(encoding="utf-8"))
-        except (OSError, ValueError) as exc:
+            doc = json.loads(raw.decode("utf-8"))
+        except (ValueError, RecursionError) as exc:
             raise LoaderError(path, f"not a JSON grid: {exc}") from None
         if not isinstance(doc, dict) or not {"aspect", "thickness"} <= doc.keys():
             raise LoaderError(path, "a grid is a JSON object with 'aspect' and 'thickness' "
@@ -127,11 +130,16 @@ def _finished(checkpoint: Path, grid: Grid) -> dict[str, dict]:
     done: dict[str, dict] = {}
     if not checkpoint.exists():
         return done
-    for line in checkpoint.read_text(encoding="utf-8").splitlines():
+    from plgafit.atomic import read_input
+
+    raw = read_input(checkpoint, cap=256 << 20, fail=lambda why: LoaderError(checkpoint, why))
+    for line in raw.decode("utf-8", errors="replace").splitlines():
         try:
             rec = json.loads(line)
-        except ValueError:
+        except (ValueError, RecursionError):
             continue   # the line a kill cut short: that run is done again
+        if not isinstance(rec, dict):
+            continue   # not a record of a run: done again
         if rec.get("grid") == _grid_tag(grid):
             done[_key(rec["aspect"], rec["thickness"])] = rec
     return done

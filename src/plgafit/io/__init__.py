@@ -26,10 +26,10 @@ import os
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 
-from plgafit.atomic import is_own_output
+from plgafit.atomic import is_own_output, open_input
 from plgafit.errors import LoaderError, UsageError
 from plgafit.io import netzsch, table, trios_json, trios_lims, trios_text, ua
-from plgafit.io._text import NotUTF8, read_text_file, release
+from plgafit.io._text import INPUT_CAP, NotUTF8, read_text_file, release
 from plgafit.io.build import build
 from plgafit.io.parsed import ParsedFile
 from plgafit.types import KINDS, Measurement
@@ -60,7 +60,7 @@ def parse(path: str | Path, format: str | None = None, *, eager: bool = False) -
     if format is not None and format not in FORMATS:
         raise UsageError(f"unknown format {format!r}; expected one of {', '.join(FORMATS)}")
     try:
-        with path.open("rb") as fh:
+        with open_input(path, cap=INPUT_CAP, fail=lambda why: LoaderError(path, why)) as fh:
             magic = fh.read(8)
             size = os.fstat(fh.fileno()).st_size
             excel_file = magic.startswith((_OLE, _ZIP)) or format in ("trios_excel", "eplexor")
@@ -167,6 +167,8 @@ def _is_data_file(f: Path) -> bool:
     if f.suffix.lower() not in DATA_EXTENSIONS or f.stem.upper().startswith(("README", "SOURCES")):
         return False
     if is_own_output(f):
-        logger.info("%s: skipped, an output of plgafit", f)
+        # said, never silent: a lab file is skipped only when plgafit's manifest lists it with
+        # its present content, or it is a plgafit JSON document (plgafit.atomic)
+        logger.warning("%s: skipped, an output of plgafit", f)
         return False
     return True

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from plgafit.atomic import open_input
 from plgafit.errors import LoaderError
 
 logger = logging.getLogger(__name__)
@@ -298,17 +299,25 @@ def _decode_8bit(raw: bytes) -> str:
         return raw.decode("latin-1")
 
 
-def read_text_file(path: str | Path, raw=None, eager: bool = False) -> TextFile:
+#: Largest instrument export read, bytes (a 10^7-row relaxation file is about 0.4 GiB).
+INPUT_CAP = 4 << 30
+#: Largest small table read (a temperature history, a population, observed healing times).
+SMALL_CAP = 64 << 20
+
+
+def read_text_file(path: str | Path, raw=None, eager: bool = False,
+                   cap: int = INPUT_CAP) -> TextFile:
     """Read and decode a text export.
 
     Encoding: a BOM decides (UTF-8, UTF-16 LE/BE); without one, BOM-less UTF-16 is recognised by
     its zero bytes, then strict UTF-8 is tried, then the Windows code page cp1252 (which also
     holds the OEM and NETZSCH degree-sign bytes that :mod:`plgafit.units` maps back to °).
 
-    ``raw`` may be the file's bytes or a read-only memory map of it. A file over 4 MiB whose first
-    64 KiB are UTF-8 (and which holds no CR) is taken as UTF-8 at once, and the rest is checked
-    in the background (``eager=False``); :meth:`TextFile.verify` raises :class:`NotUTF8` if it
-    is not, and the caller reads the file again with ``eager=True``.
+    ``raw`` may be the file's bytes or a read-only memory map of it; without it the file is read
+    through :func:`plgafit.atomic.open_input` (a regular file of at most ``cap`` bytes). A file
+    over 4 MiB whose first 64 KiB are UTF-8 (and which holds no CR) is taken as UTF-8 at once,
+    and the rest is checked in the background (``eager=False``); :meth:`TextFile.verify` raises
+    :class:`NotUTF8` if it is not, and the caller reads the file again with ``eager=True``.
 
     Raises
     ------
@@ -318,10 +327,11 @@ def read_text_file(path: str | Path, raw=None, eager: bool = False) -> TextFile:
     """
     path = Path(path)
     if raw is None:
-        try:
-            raw = path.read_bytes()
-        except OSError as exc:
-            raise LoaderError(path, f"cannot read the file: {exc.strerror or exc}") from None
+        with open_input(path, cap=cap, fail=lambda why: LoaderError(path, why)) as fh:
+            try:
+                raw = fh.read()
+            except OSError as exc:
+                raise LoaderError(path, f"cannot read the file: {exc.strerror or exc}") from None
     sha = digest_of(path, raw)
     size = len(raw)
     pending = None

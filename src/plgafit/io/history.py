@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from plgafit.io._text import read_text_file
+from plgafit.io._text import SMALL_CAP, read_text_file
 from plgafit.io.table import split_name_unit
 from plgafit.units import parse_unit
 
@@ -80,7 +80,7 @@ def read_columns(path: str | Path, spec: dict[str, str | None], *, required: tup
         of its quantity, or a row that is not one finite number per column; the error names the
         line.
     """
-    text = read_text_file(path, eager=True)
+    text = read_text_file(path, eager=True, cap=SMALL_CAP)
     rows = [(n, line) for n, _, line in text.iter_lines()
             if line.strip() and not line.lstrip().startswith("#")]
     if len(rows) < 2:

@@ -20,6 +20,7 @@ headless Chromium and checks that every figure loads and nothing external is req
 from __future__ import annotations
 
 import base64
+import contextlib
 import html
 import logging
 import math
@@ -279,20 +280,32 @@ def healing_table(card: dict, temperatures_C=HEALING_TEMPERATURES_C, *, seed: in
 
 # ---- re-fitting the card's inputs for the figures -----------------------------------------------
 
-def _load_input(entry: dict, card_dir: Path, data_root: Path | None):
-    """The measurement of a card input, from the first file found whose sha256 is the card's:
-    the path as recorded, beside the card, or under ``data_root``; or None and why not."""
-    from plgafit.io import load
-
+def _candidates(entry: dict, card_dir: Path, data_root: Path | None) -> list[Path]:
+    """Where a card input may be: the path as recorded, beside the card, under ``data_root``."""
     recorded = Path(entry["path"])
     tries = [recorded, card_dir / recorded]
     if data_root is not None:
         tries += [data_root / recorded, data_root / recorded.name]
+    return tries
+
+
+def _load_input(entry: dict, card_dir: Path, data_root: Path | None):
+    """The measurement of a card input, from the first file found whose sha256 is the card's
+    (:func:`_candidates`); or None and why not. A file is hashed before it is parsed, so that a
+    file that is not the card's input (another file of that name, a file of gigabytes) is never
+    read as a measurement, nor its content shown in a message (BAD_INPUTS.md F15, O8)."""
+    import hashlib
+
+    from plgafit.io import load
+
     seen = False
-    for p in tries:
+    for p in _candidates(entry, card_dir, data_root):
         if not p.is_file():
             continue
         seen = True
+        with open(p, "rb") as fh:
+            if hashlib.file_digest(fh, "sha256").hexdigest() != entry["sha256"]:
+                continue
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", PlgafitWarning)
             m = load(p, kind=entry["kind"])
@@ -551,15 +564,29 @@ def write_report(card: dict, card_path: str | Path, output: str | Path, *,
                  seed: int = 0) -> list[Path]:
     """Build the report of ``card`` and write the page to ``output`` (and the tables under
     ``tables``), all or none; returns the paths written."""
-    from plgafit.atomic import check_output, write_all_atomic
+    from plgafit.atomic import add_inputs, check_output, write_all_atomic
 
+    # the files the report re-fits, and their folders, are inputs: no output may replace them
+    # (--tables onto the card's data folder once replaced its contact_angles.csv, O6)
+    card_dir = Path(card_path).parent
+    root = None if data_root is None else Path(data_root)
+    found = [p for e in card.get("inputs", []) for p in _candidates(e, card_dir, root)
+             if p.is_file()]
+    add_inputs([*found, *{p.parent for p in found}])
     check_output(output)
-    if tables is not None:
-        Path(tables).mkdir(parents=True, exist_ok=True)
     rep = build_report(card, card_path, data_root=data_root, seed=seed)
     items = [(Path(output), render_html(rep).encode("utf-8"))]
+    made = []  # the folders made for the tables, removed again if the write fails
     if tables is not None:
         items += table_files(rep, tables)
+        made = [f for f in (Path(tables), *Path(tables).parents) if not f.exists()]
+        Path(tables).mkdir(parents=True, exist_ok=True)
     for note in rep.notes:
         logger.warning("%s", note)
-    return write_all_atomic(items)
+    try:
+        return write_all_atomic(items)
+    except BaseException:
+        for folder in made:
+            with contextlib.suppress(OSError):
+                folder.rmdir()
+        raise

@@ -98,7 +98,7 @@ def write_text(path: Path, lines: Sequence[str], newline: str, encoding: str) ->
         data = b"\xff\xfe" + text.encode("utf-16-le")
     else:
         data = text.encode(encoding)
-    write_bytes_atomic(path, data)
+    write_bytes_atomic(path, data, own=False)  # a measurement: an input of the next command
 
 
 def check_newline(newline: str) -> None:

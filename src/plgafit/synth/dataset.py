@@ -156,5 +156,5 @@ def generate_dataset(
         "files": [r.to_dict(relative_to=outdir) for r in records],
     }
     text = json.dumps(summary, indent=2, ensure_ascii=False) + "\n"
-    write_text_atomic(outdir / "truth.json", text)
+    write_text_atomic(outdir / "truth.json", text, own=False)  # known by its JSON format
     return records
