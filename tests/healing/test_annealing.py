@@ -305,6 +305,7 @@ def test_coupled_times_of_any_draw_are_the_scalar_coupled_solution(annealed_card
     assert worst < 1e-3
 
 
+@pytest.mark.slow  # a statistical study: Monte Carlo bands against first order
 def test_coupled_monte_carlo_and_linear_bands_agree_for_small_normal_inputs(annealed_card):
     import copy
 

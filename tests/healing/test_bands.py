@@ -260,6 +260,7 @@ def test_the_first_order_band_along_a_history_is_the_finite_difference_of_the_ti
     assert sd[0] == pytest.approx(sd_fd, rel=1e-5)
 
 
+@pytest.mark.slow  # a statistical study: Monte Carlo bands against first order
 def test_monte_carlo_and_linear_agree_along_a_history_for_small_normal_inputs(card):
     from plgafit.healing import FlowLaw
     from plgafit.healing.bands import history_time_bands

@@ -82,6 +82,7 @@ def shallow():
                          resolution=film.Resolution(n=16, rtol=1e-4))
 
 
+@pytest.mark.slow  # an accuracy study of the full problem (10 s of CPU)
 def test_shallow_pore_agrees_with_the_small_slope_theory(shallow):
     lin = bounded.healing_times_bounded([0.15, 0.5, 0.85], 2.0, 10.0, datum="wall")
     rel = shallow.events / lin - 1.0
@@ -94,6 +95,7 @@ def test_shallow_pore_agrees_with_the_small_slope_theory(shallow):
     assert np.all(rel > 0)
 
 
+@pytest.mark.slow  # an accuracy study of the full problem (10 s of CPU)
 def test_volume_is_conserved(shallow):
     # free slip on the substrate and the wall: the liquid volume is exact. Acceptance 1e-4 of
     # V0; measured 3.8e-5 here, 2.9e-5 for the paper's deep pore at n = 24
@@ -123,6 +125,7 @@ def test_rim_fillet_does_not_matter(fig5a):
     assert np.all(np.abs(rel) < 1e-3), rel
 
 
+@pytest.mark.slow  # an accuracy study of the full problem (10 s of CPU)
 def test_deep_pore_departs_from_the_small_slope_theory(fig5a):
     run = fig5a(0.025)
     lin = 5.0 * bounded.healing_times_bounded([0.85], 10.0, 10.0, datum="wall")[0]

@@ -41,7 +41,8 @@ def test_lubrication_on_a_no_slip_base_is_the_linear_level_to_its_long_wave_erro
     assert thinfilm.error_estimate(geometry) == pytest.approx(thinfilm.NO_SLIP_C / A**2)
 
 
-def test_the_grid_converges_and_the_film_keeps_its_volume():
+@pytest.mark.slow  # a convergence study: three grids, 4-20 s of CPU
+def test_the_grid_converges():
     runs = [thinfilm.simulate(5 * UM, 0.5 * UM, UM, fractions=(0.5, 0.85), cells=n)
             for n in (200, 400, 800)]
     e = [r.events for r in runs]
@@ -50,6 +51,9 @@ def test_the_grid_converges_and_the_film_keeps_its_volume():
     # change shrinks as the grid is refined (the rim's vertical slope limits the order)
     assert np.all(d2 < 2e-3) and np.all(d2 < 0.6 * d1)
     assert runs[1].cells == 400
+
+
+def test_the_film_keeps_its_volume():
     # finite volumes with no flux through the axis or the wall conserve the film exactly
     edges = np.linspace(0.0, 50.0, 401)
     rc = 0.5 * (edges[:-1] + edges[1:])

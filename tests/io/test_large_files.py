@@ -4,6 +4,7 @@ Each file is over the 4 MiB threshold (about 5 MB, 200,000 rows), built in the t
 reference is the same content read by the small-file path (or hashlib), never earlier output.
 """
 
+import functools
 import hashlib
 import os
 
@@ -20,8 +21,14 @@ ROWS = 200_000
 
 
 def _rows(n=ROWS):
+    """The data rows (a fresh list each call: tests change rows in it)."""
+    return list(_row_text(n))
+
+
+@functools.lru_cache(maxsize=2)
+def _row_text(n):
     t = np.arange(1, n + 1) * 0.01
-    return [f"{ti:.2f},{1.5 * np.exp(-ti / 500):.9f},3.0,40.0\n" for ti in t]
+    return tuple(f"{ti:.2f},{1.5 * np.exp(-ti / 500):.9f},3.0,40.0\n" for ti in t)
 
 
 @pytest.fixture(scope="module")

@@ -167,8 +167,8 @@ def _is_data_file(f: Path) -> bool:
     if f.suffix.lower() not in DATA_EXTENSIONS or f.stem.upper().startswith(("README", "SOURCES")):
         return False
     if is_own_output(f):
-        # said, never silent: a lab file is skipped only when plgafit's manifest lists it with
-        # its present content, or it is a plgafit JSON document (plgafit.atomic)
-        logger.warning("%s: skipped, an output of plgafit", f)
+        # exact, never a guess: a file is skipped only when plgafit's manifest lists it with
+        # its present content, or it is a plgafit JSON document (plgafit.atomic); -v shows it
+        logger.info("%s: skipped, an output of plgafit", f)
         return False
     return True

@@ -13,6 +13,7 @@ import bisect
 import heapq
 import io
 import logging
+import math
 import re
 import time
 import warnings
@@ -646,9 +647,11 @@ class Block:
                             f" with decimal mark {decimal!r}" if decimal != "." else ""
                         ),
                     )
-                if np.isinf(float(tok.replace(decimal, ".", 1))):
+                if ("e" in tok or "E" in tok or len(tok) > 308) \
+                        and math.isinf(float(tok.replace(decimal, ".", 1))):
                     # a number past the largest double (1e309): pandas before 3.1 reads its
-                    # column as text instead of inf, so it is named here
+                    # column as text instead of inf, so it is named here (only a number with
+                    # an exponent or of 309 digits can be one)
                     raise self.text.error(
                         "infinite value", line=lineno, column=self.names[i],
                         column_index=i + 1 + offset, found=tok, expected="a finite number",
