@@ -77,3 +77,21 @@ def annealed_example() -> Fitted:
     folder = EXAMPLE.parent / "plga-annealed"
     states = [Anneal(h, ZERO_CELSIUS + 65.0, (folder / f"{h:g}h_65C",)) for h in (0.5, 1, 2)]
     return _characterize([EXAMPLE], annealed=states)
+
+
+def digest(folder: Path) -> dict[str, str]:
+    """SHA-256 of every file under ``folder``, by name: what "nothing lost" compares."""
+    import hashlib
+
+    return {p.name: hashlib.sha256(p.read_bytes()).hexdigest()
+            for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+@pytest.fixture
+def data(tmp_path) -> Path:
+    """A private copy of the example folder (the tests write into it)."""
+    import shutil
+
+    folder = tmp_path / "in"
+    shutil.copytree(EXAMPLE, folder)
+    return folder

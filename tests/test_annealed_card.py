@@ -83,7 +83,7 @@ def test_the_cli_builds_the_states_and_refuses_bad_ones(tmp_path, capsys):
 
 
 def test_an_anneal_out_of_range_is_a_usage_error():
-    with pytest.raises(UsageError, match="0 to 10,000 h"):
+    with pytest.raises(UsageError, match="more than 0 and at most 10,000 h"):
         Anneal(-1.0, T65, ("x",))
     with pytest.raises(UsageError, match="50-1000 K"):
         Anneal(1.0, 65.0 - 300.0, ("x",))

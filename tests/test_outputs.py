@@ -17,20 +17,7 @@ import pytest
 
 from plgafit.cli import main
 from plgafit.errors import PlgafitWarning
-from tests.conftest import EXAMPLE
-
-
-def _digest(folder):
-    return {p.name: hashlib.sha256(p.read_bytes()).hexdigest()
-            for p in sorted(folder.rglob("*")) if p.is_file()}
-
-
-@pytest.fixture
-def data(tmp_path):
-    """A private copy of the example folder (the tests write into it)."""
-    folder = tmp_path / "in"
-    shutil.copytree(EXAMPLE, folder)
-    return folder
+from tests.conftest import EXAMPLE, digest
 
 
 @pytest.fixture
@@ -50,12 +37,12 @@ def _one_error_line(capsys) -> str:
 
 
 def test_card_over_one_of_its_input_files_is_refused(data, capsys):
-    before = _digest(data)
+    before = digest(data)
     target = data / "stress_relaxation.txt"
     assert main(["card", str(data), "-o", str(target)]) == 1
     line = _one_error_line(capsys)
     assert str(target) in line and ".tmp" not in line
-    assert _digest(data) == before  # nothing lost, nothing added
+    assert digest(data) == before  # nothing lost, nothing added
 
 
 def test_card_whose_report_would_replace_an_input_writes_nothing(tmp_path, capsys):
@@ -265,7 +252,7 @@ def test_a_failed_fit_leaves_a_failure_report_and_no_card(data, capsys):
         encoding="utf-8")
     out = data.parent / "out" / "card.json"
     out.parent.mkdir()
-    before = _digest(data)
+    before = digest(data)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", PlgafitWarning)
         code = main(["card", str(data), "-o", str(out)])
@@ -280,4 +267,4 @@ def test_a_failed_fit_leaves_a_failure_report_and_no_card(data, capsys):
         if p.suffix == ".md" or p.name == "truth.json":
             continue  # the folder's README and truth are not measurements (the walk skips them)
         assert f"{p}: " in report and hashlib.sha256(p.read_bytes()).hexdigest() in report
-    assert _digest(data) == before  # inputs untouched
+    assert digest(data) == before  # inputs untouched

@@ -11,7 +11,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import shutil
 import socket
 import subprocess
 import sys
@@ -22,12 +21,7 @@ import pytest
 from plgafit.atomic import JOURNAL, MANIFEST, is_own_output, write_all_atomic
 from plgafit.cli import main
 from plgafit.errors import PlgafitWarning
-from tests.conftest import EXAMPLE
-
-
-def _digest(folder):
-    return {p.name: hashlib.sha256(p.read_bytes()).hexdigest()
-            for p in sorted(folder.rglob("*")) if p.is_file()}
+from tests.conftest import digest
 
 
 def _error(capsys) -> str:
@@ -35,12 +29,6 @@ def _error(capsys) -> str:
     assert len(err) == 1, err
     return err[0]
 
-
-@pytest.fixture
-def data(tmp_path):
-    folder = tmp_path / "in"
-    shutil.copytree(EXAMPLE, folder)
-    return folder
 
 
 @pytest.fixture
@@ -56,14 +44,14 @@ def test_O6_report_tables_into_the_cards_data_folder_keep_the_raw_files(card, da
                                                                          capsys):
     # the tables folder was the card's data folder: contact_angles.csv (raw drops) was replaced
     # by the report's table of that name, exit 0
-    before = _digest(data)
+    before = digest(data)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", PlgafitWarning)
         code = main(["report", str(card), "-o", str(tmp_path / "r.html"), "--tables", str(data)])
     assert code == 1
     line = _error(capsys)
     assert "contact_angles.csv" in line and "input" in line, line
-    assert _digest(data) == before and not (tmp_path / "r.html").exists()
+    assert digest(data) == before and not (tmp_path / "r.html").exists()
 
 
 def test_O6_fit_healing_plot_onto_its_own_times_file_is_refused(tmp_path, capsys):
@@ -104,7 +92,7 @@ def test_O5_a_lab_file_that_mentions_the_marker_phrase_is_read_and_never_written
     text = drops.read_text(encoding="utf-8")
     drops.write_text("# note: this file was not written by plgafit\n" + text, encoding="utf-8")
     assert not is_own_output(drops)
-    before = _digest(data)
+    before = digest(data)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", PlgafitWarning)
         assert main(["card", str(data), "-o", str(tmp_path / "c.json")]) == 0
@@ -112,7 +100,7 @@ def test_O5_a_lab_file_that_mentions_the_marker_phrase_is_read_and_never_written
     assert "contact_angles.csv" in _error(capsys)
     card = json.loads((tmp_path / "c.json").read_text(encoding="utf-8"))
     assert "contact_angles.csv" in {os.path.basename(i["path"]) for i in card["inputs"]}
-    assert _digest(data) == before
+    assert digest(data) == before
 
 
 def test_O5_an_own_output_is_known_by_the_manifest_and_a_changed_one_is_the_users(tmp_path):
@@ -218,3 +206,25 @@ def test_F15_a_fifo_as_a_history_or_a_table_is_refused(tmp_path, flag):
     proc = subprocess.run([sys.executable, "-c", _HANG, *argv], capture_output=True, text=True,
                           timeout=120, check=False)  # a hang guard, as above
     assert proc.returncode in (1, 2) and "not a regular file" in proc.stderr, proc.stderr
+
+
+def test_O8_a_name_that_starts_like_a_formula_stays_text_in_the_csv_and_the_workbook(tmp_path):
+    # a film name starting with '=' became a live formula in tables.xlsx
+    import io
+    from types import SimpleNamespace
+
+    import openpyxl
+    import pandas as pd
+
+    from plgafit.report import table_files
+
+    names = ["=HYPERLINK(\"http://x\")", "+1", "-2+3", "@SUM(A1)", "film A"]
+    rep = SimpleNamespace(tables={"inputs": pd.DataFrame({"file": names, "E [MPa]": 1.0})})
+    files = dict(table_files(rep, tmp_path))
+    book = openpyxl.load_workbook(io.BytesIO(files[tmp_path / "tables.xlsx"]))
+    cells = [c for c in book.active["A"][1:]]
+    assert [c.data_type for c in cells] == ["s"] * 5  # text, never 'f' (a formula)
+    assert [c.value for c in cells] == ["'" + n for n in names[:4]] + ["film A"]
+    csv = files[tmp_path / "inputs.csv"].decode("utf-8").splitlines()
+    assert [line.split(",")[0] for line in csv[2:4]] == ["\"'=HYPERLINK(\"\"http://x\"\")\"", "'+1"]
+    assert book.active["B"][1].value == 1.0  # numbers stay numbers

@@ -202,6 +202,9 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     se.add_argument("--temperature", metavar="CELSIUS",
                     help="temperature at which to evaluate the series (default: the card's)")
     se.add_argument("-o", "--output", metavar="FILE", help="file to write (default: stdout)")
+    se.add_argument("--extrapolate", action="store_true",
+                    help="export at a temperature outside the material's plausible range (as "
+                    "heal: its fitted range widened by 20 K)")
     se.add_argument("--E-inf", type=float, metavar="PA",
                     help="long-term modulus for FE codes that need one (the paper's small E_3); "
                     "its effect on the 85 %% healing time is measured and stated")

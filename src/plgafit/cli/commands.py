@@ -291,6 +291,12 @@ def cmd_export(args) -> int:
     card = load_card(args.card)
     effects: list = []
     temperature = _celsius_to_K(args.temperature, "--temperature")
+    if temperature is not None:
+        from plgafit.healing import FlowLaw
+
+        # one rule with heal: a temperature outside the card's laws needs --extrapolate (V15;
+        # 323.15 meant as K gave a series for 596 K)
+        _check_temperatures(FlowLaw.from_card(card), [temperature], args.extrapolate)
     text = export_prony(card, args.format, temperature=temperature, output=args.output,
                         E_inf=args.E_inf, effects=effects)
     if args.output is None:
@@ -350,6 +356,44 @@ def _length(text: str, name: str, power: int = 1) -> float:
         raise UsageError(f"--{name} {text} = {value:.3g} {unit_text} is outside the plausible "
                          f"range {lo:g}-{hi:g} {unit_text} for a pore or film")
     return value
+
+
+#: Plausible ranges of the material options of ``heal`` (V12, V15), in SI: γ as the card schema
+#: bounds it (a surface tension of 1 mN/m to 1 N/m), an activation energy of 0-2000 kJ/mol, a
+#: viscosity prefactor and a rate γ/μ anywhere a float holds without overflowing a time.
+_OPTION_RANGE = {"gamma": (1e-3, 1.0, "N/m"), "Q": (0.0, 2e6, "J/mol"),
+                 "eta0": (1e-300, 1e300, "Pa s"), "gamma_over_eta": (1e-200, 1e200, "m/s"),
+                 "band": (1.0, 99.9, "%"), "time_budget": (1e-3, 1e7, "s")}
+#: Options of ``heal`` that contradict each other: each pair is refused by name (V15).
+_CONFLICTS = [("card", "gamma"), ("card", "gamma_over_eta"), ("card", "eta0"), ("card", "Q"),
+              ("gamma_over_eta", "gamma"), ("gamma_over_eta", "eta0"),
+              ("a0", "volume"), ("a0", "aspect"), ("b0", "volume"), ("b0", "aspect"),
+              ("history", "temperature")]
+
+
+def _flag(name: str) -> str:
+    return "--" + name.replace("_", "-")
+
+
+def _check_heal_options(args) -> None:
+    """Refuse conflicting options by name, and material options outside their plausible range,
+    before any work (BAD_INPUTS.md V12, V15)."""
+    import math
+
+    def given(name):
+        value = getattr(args, name, None)
+        return value is not None and value != [] and value != ""
+
+    for first, second in _CONFLICTS:
+        if given(first) and given(second):
+            raise UsageError(f"{_flag(first)} and {_flag(second)} contradict each other: give "
+                             "one of them")
+    for name, (lo, hi, unit) in _OPTION_RANGE.items():
+        values = getattr(args, name, None)
+        for value in values if isinstance(values, list) else [values]:
+            if value is not None and not (math.isfinite(value) and lo <= value <= hi):
+                raise UsageError(f"{_flag(name)} {value!r} is outside the plausible range "
+                                 f"{lo:g}-{hi:g} {unit}")
 
 
 def _aspect(value: float) -> float:
@@ -642,6 +686,7 @@ def cmd_report(args) -> int:
 def cmd_heal(args) -> int:
     from plgafit.healing import TemperatureHistory, heal
 
+    _check_heal_options(args)
     card = None
     if args.card:
         from plgafit.card import load_card

@@ -122,8 +122,9 @@ class Anneal:
     paths: tuple[str | Path, ...]
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.hours) and 0.0 <= self.hours <= 1e4):
-            raise UsageError(f"an anneal lasts 0 to 10,000 h, not {self.hours!r} h")
+        if not (math.isfinite(self.hours) and 0.0 < self.hours <= 1e4):
+            raise UsageError(f"an anneal lasts more than 0 and at most 10,000 h, not "
+                             f"{self.hours!r} h (0 h is the film as measured: the card's PATH)")
         if not (math.isfinite(self.temperature) and 50.0 <= self.temperature <= 1000.0):
             raise UsageError(f"an anneal temperature must lie in 50-1000 K, not "
                              f"{self.temperature!r} K")
@@ -139,6 +140,23 @@ class Anneal:
 #: (sweeps) and γ (contact angles). TGA of an annealed film is left out (listed in its fits).
 ANNEALED_KINDS = ("stress_relaxation", "dma_temperature_sweep", "dma_frequency_sweep",
                   "contact_angle")
+
+
+def _distinct_states(annealed: Iterable[Anneal]) -> list[Anneal]:
+    """The states, refused before any work when two are the same state or share a folder."""
+    states = list(annealed)
+    at: dict[tuple[float, float], Anneal] = {}
+    folders: dict[Path, Anneal] = {}
+    for a in states:
+        if (a.hours, a.temperature) in at:
+            raise UsageError(f"the annealed state {a.label()} is given twice")
+        at[(a.hours, a.temperature)] = a
+        for p in a.paths:
+            other = folders.setdefault(Path(p).resolve(), a)
+            if other is not a:
+                raise UsageError(f"{p}: the files of two annealed states ({other.label()} and "
+                                 f"{a.label()}); each state is measured on its own films")
+    return states
 
 
 def annealed_state(anneal: Anneal, *, kinds: dict[str, str] | None = None,
@@ -209,6 +227,8 @@ def characterize(paths: Iterable[str | Path], *, prony_temperature: float | None
         The validated card (a dict) and the FitResult of each fitter, by name.
     """
     from plgafit.card import new_card, validate_card
+
+    annealed = _distinct_states(annealed)
 
     skipped: dict[str, str] = {}
     groups = load_all(paths, kinds=kinds, skipped=skipped)

@@ -533,6 +533,18 @@ def _sheet_name(name: str, taken: set) -> str:
     return out
 
 
+#: Leading characters by which a spreadsheet reads a cell as a formula (OWASP "CSV injection").
+_FORMULA_START = ("=", "+", "-", "@", "\t", "\r")
+
+
+def _inert(value):
+    """A text cell a spreadsheet shows as text: one starting like a formula gets a leading
+    apostrophe (a file or sample name "=HYPERLINK(...)" stays a name, BAD_INPUTS.md O8)."""
+    if isinstance(value, str) and value.startswith(_FORMULA_START):
+        return "'" + value
+    return value
+
+
 def table_files(rep: Report, folder: str | Path) -> list[tuple[Path, bytes]]:
     """Each table as a CSV file (its first line the plgafit marker) and all of them in one
     Excel workbook ``tables.xlsx``, as (path, bytes) to write."""
@@ -548,6 +560,7 @@ def table_files(rep: Report, folder: str | Path) -> list[tuple[Path, bytes]]:
     buf = io.BytesIO()
     with pd.ExcelWriter(buf, engine="openpyxl") as xl:
         for name, df in rep.tables.items():
+            df = df.map(_inert)
             stem = "".join(c if c.isalnum() else "_" for c in name).strip("_").lower()
             while "__" in stem:
                 stem = stem.replace("__", "_")
