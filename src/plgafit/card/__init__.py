@@ -280,8 +280,8 @@ def parse_card(text: str, where: str | os.PathLike = "<card>") -> dict:
     try:
         doc = json.loads(text, parse_constant=_no_nan, object_pairs_hook=_object)
     except json.JSONDecodeError as exc:
-        raise CardError(f"{where}:{exc.lineno}: column {exc.colno}: invalid JSON: {exc.msg}") \
-            from None
+        raise CardError(f"{where}:{exc.lineno}: column {exc.colno}: not a material card "
+                        f"(invalid JSON: {exc.msg})") from None
     dup = _first(doc, _repeated_key)
     if dup is not None:
         path, key = dup

@@ -30,7 +30,25 @@ class _Parser(argparse.ArgumentParser):
     """An ArgumentParser whose errors are one line and a UsageError."""
 
     def error(self, message: str):
+        prefix = message.split(":", 1)[0]
+        if prefix == "unrecognized arguments":
+            message += self._suggestion(message.split(":", 1)[1].split())
         raise UsageError(f"{self.prog}: {message}")
+
+    def _suggestion(self, unknown: list[str]) -> str:
+        """"; did you mean --temperature?" for a misspelt option, from every subcommand's."""
+        import difflib
+
+        known = {o for a in self._actions for o in a.option_strings}
+        for action in self._actions:
+            for sub in (getattr(action, "choices", None) or {}).values():
+                if isinstance(sub, argparse.ArgumentParser):
+                    known |= {o for a in sub._actions for o in a.option_strings}
+        for token in unknown:
+            close = difflib.get_close_matches(token.split("=", 1)[0], sorted(known), n=1)
+            if close:
+                return f"; did you mean {close[0]}?"
+        return "; see plgafit COMMAND --help"
 
 
 #: The fit-* verbs and the kinds each fits.
@@ -47,6 +65,17 @@ def _cluster_options(p) -> None:
                    help="run on a local Dask cluster of N worker processes")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="run on an existing Dask cluster (dask scheduler / dask worker)")
+
+
+def _seed(text: str) -> int:
+    """A Monte Carlo seed: an integer 0 to 2**63 - 1 (numpy refuses the rest)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"an integer seed was expected, not {text!r}") from None
+    if not 0 <= value < 2**63:
+        raise argparse.ArgumentTypeError(f"a seed is an integer from 0 to 2**63 - 1, not {value}")
+    return value
 
 
 def _inputs(args) -> list[str]:
@@ -194,7 +223,7 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     sr.add_argument("--data", metavar="DIR",
                     help="where to look for the card's input files when they are not where the "
                     "card recorded them, nor beside it (their sha256 must match the card's)")
-    sr.add_argument("--seed", type=int, default=0, help="Monte Carlo seed of the bands (0)")
+    sr.add_argument("--seed", type=_seed, default=0, help="Monte Carlo seed of the bands (0)")
     sr.set_defaults(func="report")
     se = _command(sub, only, "export-prony", help="write the card's Prony series for an FE code")
     se.add_argument("card", metavar="CARD")
@@ -255,7 +284,7 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     band.add_argument("--band-method", choices=("mc", "linear"), default="mc",
                       help="Monte Carlo (default) or first-order propagation")
     band.add_argument("--draws", type=int, default=10_000, help="Monte Carlo draws (10000)")
-    band.add_argument("--seed", type=int, default=0, help="Monte Carlo seed (0)")
+    band.add_argument("--seed", type=_seed, default=0, help="Monte Carlo seed (0)")
     sh.add_argument("--json", action="store_true", help="print JSON, one object per history")
     sh.add_argument("--plot", metavar="FILE", help="write the healing curves to FILE (PNG)")
     sh.set_defaults(func="heal")
@@ -300,7 +329,7 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     sd.add_argument("--healed", type=float, default=0.85,
                     help="the healing fraction at which a pore counts as sealed (0.85)")
     sd.add_argument("--draws", type=int, default=2000, help="Monte Carlo draws (2000)")
-    sd.add_argument("--seed", type=int, default=0, help="Monte Carlo seed (0)")
+    sd.add_argument("--seed", type=_seed, default=0, help="Monte Carlo seed (0)")
     sd.add_argument("--rtol", type=float, default=0.01,
                     help="largest error of a healing level a pore may use (0.01)")
     sd.add_argument("--nonlinear", action="store_true",
@@ -313,7 +342,7 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     sd.set_defaults(func="design")
     ss = _command(sub, only, "synth", help="write a synthetic dataset of instrument files")
     ss.add_argument("outdir", help="folder to write into (created if missing)")
-    ss.add_argument("--seed", type=int, default=None,
+    ss.add_argument("--seed", type=_seed, default=None,
                     help="random seed (default: the seed of the shipped data/plga-dry)")
     ss.add_argument("--thin-after", type=float, default=None, metavar="SECONDS",
                     help="keep every 0.01 s relaxation sample up to SECONDS, then about 200 per "

@@ -338,6 +338,9 @@ class TemperatureHistory:
     @classmethod
     def steps(cls, segments: list[tuple[float, float]]) -> TemperatureHistory:
         """Holds ``[(duration_s, T_K), ...]``, the last held for ever."""
+        if len(segments) == 0:
+            raise UsageError("TemperatureHistory.steps: segments is empty; give at least one "
+                             "(duration_s, T_K) hold")
         times, temps, t = [], [], 0.0
         for duration, T in segments:
             times += [t, t + duration]

@@ -233,7 +233,9 @@ def characterize(paths: Iterable[str | Path], *, prony_temperature: float | None
     skipped: dict[str, str] = {}
     groups = load_all(paths, kinds=kinds, skipped=skipped)
     if not groups:
-        raise PlgafitError("no instrument files found")
+        where = ", ".join(str(p) for p in paths) or "(no path given)"
+        raise PlgafitError(f"{where}: no instrument files found (expected exports ending in "
+                           ".txt, .csv, .tsv, .dat, .json, .xls, .xlsx or .asc)")
     card = new_card(_inputs(groups))
     try:
         sections, fits = build_sections(groups, hold_starts=hold_starts)

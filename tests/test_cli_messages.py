@@ -1,0 +1,46 @@
+"""The smaller user-facing items of issue 18 §4-§5: one-line errors that say what to do, and
+library errors of the package's own class with the argument's name."""
+
+from __future__ import annotations
+
+import pytest
+
+from plgafit.cli import main
+from plgafit.errors import UsageError
+
+PORE = ["--a0", "2.5um", "--b0", "7um", "--H0", "25um", "--gamma-over-eta", "1e-12"]
+
+
+def test_a_misspelt_option_is_named_with_the_one_meant(capsys):
+    assert main(["heal", *PORE, "--tempreature", "50"]) == 2
+    err = capsys.readouterr().err
+    assert "unrecognized arguments: --tempreature" in err and "did you mean --temperature?" in err
+
+
+@pytest.mark.parametrize("command", [["heal", *PORE, "--temperature", "50", "--band", "95"],
+                                     ["design", "--card", "c.json"], ["report", "c.json"]])
+def test_a_negative_seed_is_a_usage_error_not_an_internal_one(capsys, command):
+    # --seed -1 reached numpy's default_rng and exited 3 (an internal error)
+    assert main([*command, "--seed", "-1"]) == 2
+    assert "a seed is an integer from 0" in capsys.readouterr().err
+
+
+def test_no_instrument_files_names_the_folder(tmp_path, capsys):
+    (tmp_path / "notes.md").write_text("nothing here\n", encoding="utf-8")
+    assert main(["card", str(tmp_path), "-o", str(tmp_path / "c.json")]) == 1
+    err = capsys.readouterr().err
+    assert f"{tmp_path}: no instrument files found" in err
+
+
+def test_a_file_that_is_not_json_given_as_a_card_says_so(tmp_path, capsys):
+    path = tmp_path / "notes.txt"
+    path.write_text("Specimen 3 was thicker.\n", encoding="utf-8")
+    assert main(["validate-card", str(path)]) == 1
+    assert "not a material card" in capsys.readouterr().err
+
+
+def test_an_empty_list_of_steps_is_a_usage_error_naming_the_argument():
+    from plgafit.healing import TemperatureHistory
+
+    with pytest.raises(UsageError, match="segments is empty"):
+        TemperatureHistory.steps([])
