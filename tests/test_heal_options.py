@@ -87,3 +87,21 @@ def test_V15_card_refuses_one_folder_for_two_states_a_state_twice_and_a_0_h_anne
     assert main(argv) == 2
     assert words in capsys.readouterr().err
     assert not (tmp_path / "c.json").exists()
+
+
+@pytest.mark.parametrize(("rows", "extra", "words"), [
+    ("45,9000\n2000,600\n", [], "data row 2: 2000 °C"),
+    ("45,9000\n55,1e308\n", [], "data row 2"),
+    ("45,9000\n55,-5\n", [], "data row 2"),
+    ("45,9000\n55,2100\n", ["--Q", "1e308"], "--Q 1e+308 is outside the plausible range"),
+])
+def test_V12_fit_healing_refuses_times_temperatures_and_Q_no_experiment_gives(
+        capsys, tmp_path, rows, extra, words):
+    # 1e308 s, 2000 °C and --Q 1e308 were fitted (Q = ±6e7 J/mol) or ended in an internal error
+    path = tmp_path / "t.csv"
+    path.write_text("temperature [°C],time [s]\n" + rows, encoding="utf-8")
+    argv = ["fit-healing", str(path), "--a0", "5um", "--b0", "14um", "--H0", "50um", "--level",
+            "table", *extra]
+    assert main(argv) in (1, 2)
+    err = capsys.readouterr().err.strip()
+    assert words in err and "\n" not in err, err

@@ -496,6 +496,37 @@ def _geometry(args):
     raise UsageError("give the geometry: --a0 --b0 --H0, or --volume --aspect --H0")
 
 
+#: Longest healing time a table of observations may hold, s (about 30,000 years).
+_TIME_MAX = 1e12
+
+
+def _check_observed(args, cols) -> None:
+    """Refuse observed healing times and temperatures no experiment gives, and a fixed Q
+    outside heal's range, naming the file and the data row (issue 18 §2; V12, V15)."""
+    import math
+
+    import numpy as np
+
+    from plgafit.card import TEMPERATURE_RANGE
+    from plgafit.errors import LoaderError
+
+    lo, hi = TEMPERATURE_RANGE
+    T, t = cols["temperature"], cols["time"]
+    for bad, what in ((~((T >= lo) & (T <= hi)),
+                       f"a temperature within {lo - ZERO_CELSIUS:g} to {hi - ZERO_CELSIUS:g} °C"),
+                      (~(np.isfinite(t) & (t > 0) & (t <= _TIME_MAX)),
+                       f"a healing time above 0 and at most {_TIME_MAX:g} s")):
+        if bad.any():
+            k = int(np.flatnonzero(bad)[0])
+            raise LoaderError(args.path, f"data row {k + 1}: {T[k] - ZERO_CELSIUS:.6g} °C, "
+                              f"{t[k]:.6g} s", expected=what)
+    if args.Q is not None:
+        lo_Q, hi_Q, unit = _OPTION_RANGE["Q"]
+        if not (math.isfinite(args.Q) and lo_Q <= args.Q <= hi_Q):
+            raise UsageError(f"--Q {args.Q!r} is outside the plausible range {lo_Q:g}-{hi_Q:g} "
+                             f"{unit}")
+
+
 def cmd_fit_healing(args) -> int:
     """γ/μ0 (and Q) from a CSV of observed healing times (issue 11 §2)."""
     import numpy as np
@@ -514,6 +545,7 @@ def cmd_fit_healing(args) -> int:
                         required=("temperature", "time"),
                         expected="temperature [°C],time [s],stderr [s],healed",
                         what="a table of healing times")
+    _check_observed(args, cols)
     fractions = cols.get("healed", np.full(cols["time"].shape, args.healed))
     if not np.all((fractions > 0) & (fractions < 1)):
         raise UsageError(f"{args.path}: every healed fraction must lie in (0, 1)")
