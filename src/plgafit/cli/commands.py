@@ -358,12 +358,14 @@ def _length(text: str, name: str, power: int = 1) -> float:
     return value
 
 
-#: Plausible ranges of the material options of ``heal`` (V12, V15), in SI: γ as the card schema
-#: bounds it (a surface tension of 1 mN/m to 1 N/m), an activation energy of 0-2000 kJ/mol, a
-#: viscosity prefactor and a rate γ/μ anywhere a float holds without overflowing a time.
-_OPTION_RANGE = {"gamma": (1e-3, 1.0, "N/m"), "Q": (0.0, 2e6, "J/mol"),
-                 "eta0": (1e-300, 1e300, "Pa s"), "gamma_over_eta": (1e-200, 1e200, "m/s"),
-                 "band": (1.0, 99.9, "%"), "time_budget": (1e-3, 1e7, "s")}
+def _option_ranges() -> dict:
+    """Plausible ranges of the options of ``heal`` (V12, V15), in SI: the material's are the
+    library's own (:mod:`plgafit.healing.history`), so the CLI and the API refuse alike."""
+    from plgafit.healing.history import GAMMA_RANGE, Q_RANGE, RATE_RANGE
+
+    return {"gamma": (*GAMMA_RANGE, "N/m"), "Q": (*Q_RANGE, "J/mol"),
+            "eta0": (1e-300, 1e300, "Pa s"), "gamma_over_eta": (*RATE_RANGE, "m/s"),
+            "band": (1.0, 99.9, "%"), "time_budget": (1e-3, 1e7, "s")}
 #: Options of ``heal`` that contradict each other: each pair is refused by name (V15).
 _CONFLICTS = [("card", "gamma"), ("card", "gamma_over_eta"), ("card", "eta0"), ("card", "Q"),
               ("gamma_over_eta", "gamma"), ("gamma_over_eta", "eta0"),
@@ -388,7 +390,7 @@ def _check_heal_options(args) -> None:
         if given(first) and given(second):
             raise UsageError(f"{_flag(first)} and {_flag(second)} contradict each other: give "
                              "one of them")
-    for name, (lo, hi, unit) in _OPTION_RANGE.items():
+    for name, (lo, hi, unit) in _option_ranges().items():
         values = getattr(args, name, None)
         for value in values if isinstance(values, list) else [values]:
             if value is not None and not (math.isfinite(value) and lo <= value <= hi):
@@ -521,7 +523,7 @@ def _check_observed(args, cols) -> None:
             raise LoaderError(args.path, f"data row {k + 1}: {T[k] - ZERO_CELSIUS:.6g} °C, "
                               f"{t[k]:.6g} s", expected=what)
     if args.Q is not None:
-        lo_Q, hi_Q, unit = _OPTION_RANGE["Q"]
+        lo_Q, hi_Q, unit = _option_ranges()["Q"]
         if not (math.isfinite(args.Q) and lo_Q <= args.Q <= hi_Q):
             raise UsageError(f"--Q {args.Q!r} is outside the plausible range {lo_Q:g}-{hi_Q:g} "
                              f"{unit}")

@@ -128,6 +128,20 @@ class ShearViscosity:
                 "nu = 0.5), from the card's groups")
 
 
+#: Plausible material values, one rule for the library and every command (BAD_INPUTS.md V12,
+#: V15): a surface tension as the card schema bounds it (1 mN/m to 1 N/m), an activation energy
+#: of 0-2000 kJ/mol, and a fixed rate γ/μ that gives healing times a float holds.
+GAMMA_RANGE = (1e-3, 1.0)
+Q_RANGE = (0.0, 2e6)
+RATE_RANGE = (1e-200, 1e200)
+
+
+def _check_range(value: float, span: tuple[float, float], what: str, unit: str) -> None:
+    lo, hi = span
+    if not (math.isfinite(value) and lo <= value <= hi):
+        raise UsageError(f"{what} {value!r} is outside the plausible range {lo:g}-{hi:g} {unit}")
+
+
 @dataclass(frozen=True)
 class FlowLaw:
     """γ/μ(T): a surface tension and a shear viscosity law, or a fixed rate γ/μ.
@@ -149,21 +163,18 @@ class FlowLaw:
 
     def __post_init__(self) -> None:
         if self.gamma_over_eta is not None:
-            if not (math.isfinite(self.gamma_over_eta) and self.gamma_over_eta > 0):
-                raise UsageError(f"gamma/eta must be a positive rate in m/s, not "
-                                 f"{self.gamma_over_eta!r}")
+            _check_range(self.gamma_over_eta, RATE_RANGE, "gamma/eta", "m/s")
             return
         if self.gamma is None or self.viscosity is None:
             raise UsageError("a flow law needs gamma and a viscosity (or a fixed gamma/eta)")
-        if not (math.isfinite(self.gamma) and self.gamma > 0):
-            raise UsageError(f"gamma must be a positive surface tension in N/m, not "
-                             f"{self.gamma!r}")
+        _check_range(self.gamma, GAMMA_RANGE, "gamma", "N/m")
 
     @classmethod
     def from_prefactor(cls, gamma: float, eta0: float, Q: float) -> FlowLaw:
         """η = η0 exp(Q/RT) (paper Eq. 1), a shear viscosity, centred internally at 300 K."""
         if not (eta0 > 0 and math.isfinite(eta0)):
             raise UsageError(f"eta0 must be a positive viscosity in Pa s, not {eta0!r}")
+        _check_range(Q, Q_RANGE, "Q", "J/mol")
         T_ref = 300.0
         return cls(gamma=gamma, viscosity=ArrheniusViscosity(
             ln_ref=ln_tau_from_prefactor(T_ref, Q, math.log(eta0)), Q=Q, T_ref=T_ref))
@@ -174,6 +185,7 @@ class FlowLaw:
         (γ/η0 = 7.9e21 m/s, §3.3, fitted through the normalised times of Fig. 4a)."""
         if not (gamma_over_eta0 > 0 and math.isfinite(gamma_over_eta0)):
             raise UsageError(f"gamma/eta0 must be positive, not {gamma_over_eta0!r}")
+        _check_range(Q, Q_RANGE, "Q", "J/mol")
         T_ref = 300.0
         # γ = 1 N/m as a scale: only the ratio enters the flow.
         return cls(gamma=1.0, viscosity=ArrheniusViscosity(

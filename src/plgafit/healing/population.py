@@ -102,8 +102,18 @@ class PorePopulation:
                                  f"length in m, not {v[bad][0]!r}")
         w = arrays["weight"].astype(float)
         object.__setattr__(self, "weight", w)
-        if np.any(~np.isfinite(w) | (w < 0)) or not w.sum() > 0:
+        with np.errstate(over="ignore"):
+            total = w.sum()  # inf when the weights overflow a float: refused below
+        if np.any(~np.isfinite(w) | (w < 0)) or not total > 0:
             raise UsageError("pore weights must be finite, >= 0 and not all 0")
+        if not np.isfinite(total):
+            raise UsageError(f"pore weights sum to more than a float holds (largest "
+                             f"{w.max():.3g}); give relative weights or counts")
+        for name in ("void", "particle"):
+            flags = arrays[name]
+            if flags.dtype.kind not in "biuf" or not np.all((flags == 0) | (flags == 1)):
+                raise UsageError(f"{name} must be True/False (or 1/0) for each pore, not "
+                                 f"{flags[0]!r}")
         object.__setattr__(self, "void", arrays["void"].astype(bool))
         object.__setattr__(self, "particle", arrays["particle"].astype(bool))
         if self.base not in ("free-slip", "no-slip"):
@@ -456,9 +466,13 @@ class PopulationHealing:
 
     def sealed(self, t, by: str = "number") -> np.ndarray:
         """Sealed fraction at times ``t`` (s): the share of pores healed by the fraction."""
+        t = np.asarray(t, dtype=float)
+        if np.any(np.isnan(t) | (t < 0)):
+            raise UsageError("sealed(t): t must be times in s, >= 0 (inf for the end), not "
+                             f"{t.ravel()[np.argmax(np.isnan(t.ravel()) | (t.ravel() < 0))]!r}")
         share = self.reduced.share(by)
         order, cum = self._sorted(share)
-        k = np.searchsorted(self.t_s[order], np.asarray(t, dtype=float), side="right")
+        k = np.searchsorted(self.t_s[order], t, side="right")
         return np.where(k > 0, cum[np.maximum(k - 1, 0)], 0.0)
 
     def _sorted(self, share):

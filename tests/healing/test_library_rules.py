@@ -1,0 +1,48 @@
+"""The library refuses what the CLI refuses (issue 18 §2; BAD_INPUTS.md V12, V15): one rule for
+the Python API and every command. Each of these gave an answer before: 6.4e294 s, 1.0, a void."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from plgafit.errors import UsageError
+from plgafit.healing import FlowLaw, TemperatureHistory
+from plgafit.healing.population import PorePopulation, heal_population
+
+UM = 1e-6
+
+
+@pytest.mark.parametrize(("make", "words"), [
+    (lambda: FlowLaw(gamma_over_eta=1e-300), "gamma/eta 1e-300 is outside"),
+    (lambda: FlowLaw.from_prefactor(1e10, 1e-25, 2e5), "gamma 10000000000.0 is outside"),
+    (lambda: FlowLaw.from_prefactor(0.03, 1e-25, -1.0), "Q -1.0 is outside"),
+    (lambda: FlowLaw.from_rate_prefactor(7.9e21, -1.0), "Q -1.0 is outside"),
+])
+def test_V12_a_flow_law_outside_the_plausible_range_is_refused(make, words):
+    with pytest.raises(UsageError, match=words):
+        make()
+
+
+def _population(**kw):
+    args = dict(a0=[2.5 * UM, 3 * UM], b0=[7 * UM, 7 * UM], H0=25 * UM, weight=[1.0, 2.0],
+                void=False, particle=False)
+    args.update(kw)
+    return PorePopulation(**args)
+
+
+def test_V15_void_flags_are_booleans_and_weights_must_sum_in_a_float():
+    with pytest.raises(UsageError, match="void must be True/False"):
+        _population(void=["no", "no"])  # 'no' made both pores internal voids
+    with pytest.raises(UsageError, match="sum to more than a float holds"):
+        _population(weight=[1e308, 1e308])  # the sum overflowed: every share became 0
+
+
+def test_V15_the_sealed_share_at_nan_or_a_negative_time_is_refused():
+    healed = heal_population(_population(), FlowLaw(gamma_over_eta=1e-12),
+                             TemperatureHistory.isothermal(330.0))
+    for t in (np.nan, -1.0):
+        with pytest.raises(UsageError, match="sealed"):
+            healed.sealed(t)  # nan gave 1.0: every pore sealed
+    # the reference: with no time past, nothing has sealed; at inf, every pore covered has
+    assert healed.sealed(0.0) == 0.0 and healed.sealed(np.inf) == pytest.approx(1.0)
