@@ -44,3 +44,13 @@ def test_an_empty_list_of_steps_is_a_usage_error_naming_the_argument():
 
     with pytest.raises(UsageError, match="segments is empty"):
         TemperatureHistory.steps([])
+
+
+def test_a_card_with_an_integer_of_5000_digits_is_a_card_error(tmp_path, capsys):
+    # Python refuses to convert an integer of more than 4300 digits: exit 3 before
+    path = tmp_path / "card.json"
+    path.write_text('{"schema": "plgafit.material-card", "n": ' + "7" * 5000 + "}\n",
+                    encoding="utf-8")
+    assert main(["validate-card", str(path)]) == 1
+    err = capsys.readouterr().err
+    assert "not a material card" in err and str(path) in err

@@ -46,3 +46,25 @@ def test_V15_the_sealed_share_at_nan_or_a_negative_time_is_refused():
             healed.sealed(t)  # nan gave 1.0: every pore sealed
     # the reference: with no time past, nothing has sealed; at inf, every pore covered has
     assert healed.sealed(0.0) == 0.0 and healed.sealed(np.inf) == pytest.approx(1.0)
+
+
+def test_a_history_past_30000_years_is_refused():
+    # a breakpoint at 1e308 s ended in an OverflowError (an internal error) in time_at
+    with pytest.raises(UsageError, match="at most 1e\\+12 s"):
+        TemperatureHistory((0.0, 1e308), (330.0, 340.0))
+
+
+@pytest.mark.parametrize("median", [1e-300, 1e300])
+def test_a_lognormal_median_outside_the_plausible_range_is_refused(median):
+    # a median a0 of 1e-300 m failed inside scipy
+    with pytest.raises(UsageError, match="median a0"):
+        PorePopulation.lognormal(median, 1.5, aspect=0.3, H0=25 * UM)
+
+
+def test_time_to_seal_with_no_pore_covered_is_inf():
+    # every pore outside every level: an IndexError before
+    narrow = PorePopulation([0.01 * UM], [7 * UM], [25 * UM], [1.0], [False], [False])
+    healed = heal_population(narrow, FlowLaw(gamma_over_eta=1e-12),
+                             TemperatureHistory.isothermal(330.0))
+    assert np.all(np.isnan(healed.t_s))  # no level covers a0/b0 = 0.0014
+    assert healed.time_to_seal(0.5)[0] == np.inf

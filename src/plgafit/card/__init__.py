@@ -282,6 +282,8 @@ def parse_card(text: str, where: str | os.PathLike = "<card>") -> dict:
     except json.JSONDecodeError as exc:
         raise CardError(f"{where}:{exc.lineno}: column {exc.colno}: not a material card "
                         f"(invalid JSON: {exc.msg})") from None
+    except ValueError as exc:  # an integer of more digits than Python converts (4300)
+        raise CardError(f"{where}: not a material card: {exc}") from None
     dup = _first(doc, _repeated_key)
     if dup is not None:
         path, key = dup

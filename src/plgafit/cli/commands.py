@@ -10,7 +10,7 @@ from __future__ import annotations
 import sys
 
 from plgafit.cli import FIT_KINDS
-from plgafit.constants import ZERO_CELSIUS
+from plgafit.constants import FILM_LENGTH_RANGE, MAX_TIME, PORE_LENGTH_RANGE, ZERO_CELSIUS
 from plgafit.errors import CardFitError, FitError, UsageError
 from plgafit.vocabulary import KIND_NAMES
 
@@ -311,8 +311,8 @@ def cmd_export(args) -> int:
 
 #: Plausible ranges of the healing inputs (V12: refuse the rest before any work): lengths of
 #: pores and films in this field run from nanometres (microparticle pores) to millimetres.
-_LENGTH_RANGE = {"a0": (1e-9, 1e-3), "b0": (1e-9, 1e-3), "H0": (1e-9, 1e-2),
-                 "radius": (1e-9, 1e-2), "lognormal": (1e-9, 1e-3)}
+_LENGTH_RANGE = {"a0": PORE_LENGTH_RANGE, "b0": PORE_LENGTH_RANGE, "H0": FILM_LENGTH_RANGE,
+                 "radius": FILM_LENGTH_RANGE, "lognormal": PORE_LENGTH_RANGE}
 _VOLUME_RANGE = (1e-27, 1e-9)      # 1 nm³ to 1 mm³
 _ASPECT_RANGE = (1e-3, 1e3)        # a0/b0
 _MAX_TEMPERATURES = 10_000
@@ -498,10 +498,6 @@ def _geometry(args):
     raise UsageError("give the geometry: --a0 --b0 --H0, or --volume --aspect --H0")
 
 
-#: Longest healing time a table of observations may hold, s (about 30,000 years).
-_TIME_MAX = 1e12
-
-
 def _check_observed(args, cols) -> None:
     """Refuse observed healing times and temperatures no experiment gives, and a fixed Q
     outside heal's range, naming the file and the data row (issue 18 §2; V12, V15)."""
@@ -516,8 +512,8 @@ def _check_observed(args, cols) -> None:
     T, t = cols["temperature"], cols["time"]
     for bad, what in ((~((T >= lo) & (T <= hi)),
                        f"a temperature within {lo - ZERO_CELSIUS:g} to {hi - ZERO_CELSIUS:g} °C"),
-                      (~(np.isfinite(t) & (t > 0) & (t <= _TIME_MAX)),
-                       f"a healing time above 0 and at most {_TIME_MAX:g} s")):
+                      (~(np.isfinite(t) & (t > 0) & (t <= MAX_TIME)),
+                       f"a healing time above 0 and at most {MAX_TIME:g} s")):
         if bad.any():
             k = int(np.flatnonzero(bad)[0])
             raise LoaderError(args.path, f"data row {k + 1}: {T[k] - ZERO_CELSIUS:.6g} °C, "

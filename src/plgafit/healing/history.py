@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from plgafit.card import arrhenius_parameters
-from plgafit.constants import ZERO_CELSIUS
+from plgafit.constants import MAX_TIME, ZERO_CELSIUS
 from plgafit.errors import ExtrapolationWarning, HealingError, LoaderError, UsageError
 from plgafit.io.history import read_history
 from plgafit.models.arrhenius import ln_tau, ln_tau_from_prefactor
@@ -321,6 +321,9 @@ class TemperatureHistory:
             raise UsageError("a temperature history needs as many times as temperatures")
         if t[0] != 0.0 or np.any(np.diff(t) < 0) or not np.all(np.isfinite(t)):
             raise UsageError("history times must start at 0 s and never decrease")
+        if t[-1] > MAX_TIME:
+            raise UsageError(f"history times must be at most {MAX_TIME:g} s (about 30,000 "
+                             f"years); found {t[-1]:.4g} s")
         bad = ~((T > 0) & (T <= MAX_TEMPERATURE))
         if np.any(bad):
             raise UsageError(f"history temperatures must be finite and in (0, "

@@ -28,6 +28,7 @@ from functools import cached_property, lru_cache
 
 import numpy as np
 
+from plgafit.constants import FILM_LENGTH_RANGE, PORE_LENGTH_RANGE
 from plgafit.errors import UsageError
 
 __all__ = ["LEVEL_NAMES", "PopulationHealing", "PorePopulation", "PoreReducedTimes",
@@ -144,6 +145,11 @@ class PorePopulation:
         if not (median_a0 > 0 and gsd >= 1.0 and aspect > 0 and aspect_gsd >= 1.0):
             raise UsageError("a log-normal population needs median a0 > 0, aspect > 0 and "
                              "geometric SDs >= 1")
+        for name, value, (lo, hi) in (("median a0", median_a0, PORE_LENGTH_RANGE),
+                                      ("H0", H0, FILM_LENGTH_RANGE)):
+            if not (math.isfinite(value) and lo <= value <= hi):
+                raise UsageError(f"{name} {value!r} m is outside the plausible range "
+                                 f"{lo:g}-{hi:g} m for a pore or film")
         if not (isinstance(n, int) and 1 <= n <= 10_000_000):
             raise UsageError(f"n must be a number of pores from 1 to 1e7, not {n!r}")
         from scipy.special import ndtri
@@ -488,6 +494,8 @@ class PopulationHealing:
         order, cum = self._sorted(self.reduced.share(by))
         k = np.searchsorted(cum, q * (1 - 1e-12), side="left")
         t = self.t_s[order]
+        if t.size == 0:  # no pore that a level covers: none ever seals
+            return np.full(q.shape, np.inf)
         return np.where(k < t.size, t[np.minimum(k, t.size - 1)], np.inf)
 
     def largest_sealed(self, t) -> dict:
