@@ -6,7 +6,8 @@ A module imports only from lower layers or its own package:
     cli
     pipeline | plotting
     fitting | export | healing | synth
-    io | models | card
+    io | card
+    models
     errors, units, constants, types, atomic, vocabulary
 
 Read from the source with ast, so a violation fails here before it becomes a cycle.
@@ -20,7 +21,8 @@ import pytest
 SRC = Path(__file__).resolve().parents[1] / "src" / "plgafit"
 LAYERS = [
     {"errors", "units", "constants", "types", "atomic", "vocabulary", "parallel"},
-    {"io", "models", "card"},
+    {"models"},
+    {"io", "card"},
     {"fitting", "export", "healing", "synth"},
     {"pipeline", "plotting"},
     {"report"},

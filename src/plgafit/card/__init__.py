@@ -217,6 +217,58 @@ def validate_card(doc: Any, where: str | os.PathLike = "<card>") -> None:
         e = errors[0]
         more = f" (and {len(errors) - 1} more)" if len(errors) > 1 else ""
         raise CardError(f"{where}: {_pointer(e.absolute_path)}: {e.message}{more}")
+    _check_consistent(doc, where)
+
+
+#: The sign of each Arrhenius group of a card: +1 for a time or a viscosity (grows on cooling),
+#: -1 for a rate (the solvent's A).
+_GROUP_SIGN = {("viscoelastic", "tau_m"): 1, ("viscoelastic", "tau_s"): 1,
+               ("viscoelastic", "eta_m"): 1, ("viscoelastic", "eta_s"): 1,
+               ("solvent", "rate"): -1}
+#: How far T_ref may lie outside its group's fitted range, K (rounding of the range's ends).
+_T_REF_SLACK = 0.5
+#: Largest |ln(at_T_ref)| difference between the group's prefactor and its at_T_ref: the card
+#: writes both at 17 digits, so they agree to ~1e-13; 1e-6 is any edit of either.
+_PREFACTOR_SLACK = 1e-6
+
+
+def _check_consistent(doc: dict, where) -> None:
+    """Refuse a card that passes the schema but contradicts itself (BAD_INPUTS.md V14): a
+    subnormal number, an Arrhenius group whose T_ref lies outside its own fitted range, whose
+    sign is not its quantity's, or whose prefactor disagrees with its at_T_ref."""
+    import math
+
+    from plgafit.models.arrhenius import ln_tau_from_prefactor
+
+    smallest = 2.2250738585072014e-308  # the smallest normal double
+
+    def subnormal(v):
+        return v if isinstance(v, float) and v != 0.0 and abs(v) < smallest else None
+
+    tiny = _first(doc, subnormal)
+    if tiny is not None:
+        path, value = tiny
+        raise CardError(f"{where}: {_pointer(path)}: {value!r} is subnormal (below 2.2e-308); "
+                        "expected a number a fit gives")
+    for (section, name), sign in _GROUP_SIGN.items():
+        g = doc.get(section, {}).get(name)
+        if not isinstance(g, dict) or "T_ref" not in g:
+            continue
+        at = f"/{section}/{name}"
+        T_ref = g["T_ref"]["value"]
+        lo, hi = g.get("T_range", (T_ref, T_ref))
+        if not lo - _T_REF_SLACK <= T_ref <= hi + _T_REF_SLACK:
+            raise CardError(f"{where}: {at}/T_ref: {T_ref:g} K lies outside the group's own "
+                            f"fitted range {lo:.2f}-{hi:.2f} K; expected a T_ref inside it")
+        if g.get("sign", sign) != sign:
+            raise CardError(f"{where}: {at}/sign: found {g['sign']}; expected {sign} for "
+                            f"{'a rate' if sign < 0 else 'a time or a viscosity'}")
+        ln_at = ln_tau_from_prefactor(T_ref, sign * g["Q"]["value"],
+                                      math.log(g["prefactor"]["value"]))
+        if abs(ln_at - math.log(g["at_T_ref"]["value"])) > _PREFACTOR_SLACK:
+            raise CardError(f"{where}: {at}/prefactor: {g['prefactor']['value']:.6g} gives "
+                            f"{math.exp(ln_at):.6g} at T_ref, but at_T_ref is "
+                            f"{g['at_T_ref']['value']:.6g}; expected the two to agree")
 
 
 #: Deepest nesting of arrays and objects a card may have: a card is 6 levels deep, and the
