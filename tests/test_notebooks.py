@@ -10,8 +10,11 @@ import pytest
 NOTEBOOKS = sorted((Path(__file__).resolve().parents[1] / "notebooks").glob("*.ipynb"))
 
 
-# the healing notebook runs nonlinear solutions for a minute: the slow tier
-CASES = [pytest.param(p, marks=pytest.mark.slow) if p.name.startswith("03_") else p
+#: Notebooks run in the slow tier: the healing notebook's nonlinear solutions (a minute), and
+#: the annealing, paper-figure and population notebooks (3-5 s each, 11 s of the fast tier).
+#: The fast tier keeps the loading, card and uncertainty notebooks.
+SLOW = ("03_", "05_", "06_", "07_")
+CASES = [pytest.param(p, marks=pytest.mark.slow) if p.name.startswith(SLOW) else p
          for p in NOTEBOOKS]
 
 

@@ -1,6 +1,6 @@
 """Large files take the memory-mapped fast path; these tests hold it to the same answers.
 
-Each file is over the 4 MiB threshold (about 5 MB, 200,000 rows), built in the test. The
+Each file is over the 4 MiB threshold (about 4.5 MB, 170,000 rows), built in the test. The
 reference is the same content read by the small-file path (or hashlib), never earlier output.
 """
 
@@ -17,7 +17,7 @@ from plgafit.io._text import read_text_file
 
 HEADER = ("# plgafit tidy csv v1\n# kind: stress_relaxation\n"
           "time [s],stress [MPa],strain [%],temperature [°C]\n")
-ROWS = 200_000
+ROWS = 170_000
 
 
 def _rows(n=ROWS):
@@ -64,7 +64,7 @@ def test_lazy_digest_is_the_files_sha256_and_refuses_a_changed_file(big, tmp_pat
 
 
 def test_cp1252_byte_past_the_head_is_read_as_cp1252(tmp_path):
-    # 5 MB of ASCII, then one cp1252 byte (0xB5, µ) in the last row: the fast path assumes
+    # 4.5 MB of ASCII, then one cp1252 byte (0xB5, µ) in the last row: the fast path assumes
     # UTF-8, its background check finds the byte, and the file is read again as cp1252, so the
     # error quotes the token as the lab wrote it.
     ascii_header = HEADER.replace("[°C]", "[K]")
@@ -87,12 +87,12 @@ def test_invalid_utf8_past_the_head_of_a_utf8_file_is_named(tmp_path):
 
 def test_nul_byte_past_the_head_is_an_error_with_its_line(tmp_path):
     rows = _rows()
-    rows[180_000] = "1800.01,\x00,3.0,40.0\n"
+    rows[160_000] = "1600.01,\x00,3.0,40.0\n"
     path = tmp_path / "nul.csv"
     path.write_text(HEADER + "".join(rows), encoding="utf-8", newline="")
     with pytest.raises(LoaderError, match="NUL") as info:
         load(path)
-    assert info.value.line == 180_000 + 4  # 3 header lines, 1-based
+    assert info.value.line == 160_000 + 4  # 3 header lines, 1-based
 
 
 def test_crlf_large_file_parses_with_the_same_lines(big, tmp_path):
