@@ -177,6 +177,10 @@ def _clock_reads(tree: ast.AST):
     """(line, enclosing function, call) of every clock read in ``tree``."""
     imported = {a.asname or a.name for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)
                 and n.module in ("time", "datetime") for a in n.names if a.name in CLOCKS}
+    # the names that hold a clock's module or class, under any alias (import time as t)
+    owners = {"time", "datetime", "date"} | {
+        a.asname for n in ast.walk(tree) if isinstance(n, ast.Import | ast.ImportFrom)
+        for a in n.names if a.asname and a.name.split(".")[-1] in ("time", "datetime", "date")}
 
     def visit(node, where):
         for child in ast.iter_child_nodes(node):
@@ -186,7 +190,7 @@ def _clock_reads(tree: ast.AST):
                 f = child.func
                 if (isinstance(f, ast.Attribute) and f.attr in CLOCKS
                         and isinstance(f.value, (ast.Name, ast.Attribute))
-                        and ast.unparse(f.value).split(".")[-1] in ("time", "datetime", "date")) \
+                        and ast.unparse(f.value).split(".")[-1] in owners) \
                         or (isinstance(f, ast.Name) and f.id in imported):
                     yield child.lineno, where, ast.unparse(f)
             yield from visit(child, inner)
@@ -217,7 +221,7 @@ def test_no_test_reads_a_clock_to_decide(path):
 
 
 @pytest.mark.parametrize("code", [
-    "import time\ndef test_a():\n    t = time.perf_counter()\n",
+    "import time as clock\ndef test_a():\n    t = clock.perf_counter()\n",
     "from time import monotonic as m\ndef test_a():\n    assert m() < 5\n",
     "import datetime as dt\ndef test_a():\n    dt.datetime.now()\n",
 ])

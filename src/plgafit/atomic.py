@@ -98,7 +98,7 @@ _GUARD: contextvars.ContextVar[_Guard | None] = contextvars.ContextVar(
 
 def _sha256(path: Path) -> str | None:
     try:
-        with open(path, "rb") as fh:
+        with open(path, "rb", opener=_nonblocking) as fh:  # a FIFO is never waited on
             if not stat.S_ISREG(os.fstat(fh.fileno()).st_mode):
                 return None
             return hashlib.file_digest(fh, "sha256").hexdigest()
@@ -287,7 +287,7 @@ def _journal_doc(state: str, entries: list[tuple[Path, Path, bool]],
 
 def _replace_file(path: Path, data: bytes) -> None:
     """Write a small bookkeeping file atomically (temp, fsync, rename)."""
-    # the writer's pid in the name: the next run removes it if a kill left it (recover)
+    # the writer's pid in the name: the next run removes it if a kill left it (_recover)
     tmp = path.with_name(f"{path.name}.{os.getpid()}.{secrets.token_hex(6)}.tmp")
     try:
         _write_file(tmp, data, _mode_for(path))
@@ -336,7 +336,7 @@ def _record(entries: list[tuple[Path, bool]]) -> None:
                 indent=1).encode() + b"\n")
 
 
-def recover(folder: Path) -> None:
+def _recover(folder: Path) -> None:
     """Finish or undo every write that was killed in ``folder`` (module docstring)."""
     for journal in sorted(folder.glob(JOURNAL.format("*"))):
         doc = _small_json(journal)
@@ -401,7 +401,7 @@ def write_all_atomic(items: Iterable[tuple[str | os.PathLike, bytes]], *,
     try:
         for folder in folders:
             try:
-                recover(folder)
+                _recover(folder)
                 _replace_file(folder / journal, _journal_doc("writing", entries, journals))
             except OSError as exc:
                 raise OutputError(f"{named[folder]}: cannot write: {exc.strerror or exc}") \
