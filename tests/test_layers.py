@@ -4,7 +4,9 @@ A module imports only from lower layers or its own package:
 
     __main__
     cli
-    pipeline | plotting
+    report
+    pipeline
+    plotting
     fitting | export | healing | synth
     io | card
     models
@@ -24,7 +26,8 @@ LAYERS = [
     {"models"},
     {"io", "card"},
     {"fitting", "export", "healing", "synth"},
-    {"pipeline", "plotting"},
+    {"plotting"},   # figures of fit and healing results: below the workflows that write them
+    {"pipeline"},
     {"report"},
     {"cli"},
     {"__main__"},

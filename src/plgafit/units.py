@@ -18,8 +18,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from plgafit.constants import ZERO_CELSIUS
+from plgafit.errors import UsageError
 
-__all__ = ["DIMENSIONS", "Unit", "normalize", "parse_unit", "readable_duration", "to_si"]
+__all__ = ["DIMENSIONS", "MAX_TEMPERATURES", "Unit", "normalize", "parse_celsius",
+           "parse_duration", "parse_length", "parse_temperatures", "parse_unit",
+           "readable_duration", "to_si"]
 
 
 @dataclass(frozen=True)
@@ -184,3 +187,103 @@ def readable_duration(seconds: float) -> str:
         if abs(seconds) < limit:
             return f"{seconds / size:.3g} {unit}"
     return f"{seconds / (365.25 * 86400.0):.3g} yr"
+
+
+# ---- quantities typed by a user: 2.5um, 91.6um3, 24h, 45:65:5 (°C) -------------------------------
+
+#: Most temperatures one ``--temperature`` asks for.
+MAX_TEMPERATURES = 10_000
+#: A number with an optional length unit and an optional cube: 2.5um, 91.6um3, 9e-17 m^3.
+_QUANTITY = (r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([A-Za-zµμ]+)?"
+             r"\s*(\^?3|³)?\s*")
+_DURATION_UNITS = {"s": 1.0, "min": 60.0, "h": 3600.0, "d": 86400.0}
+
+
+def parse_length(text: str, option: str, power: int = 1) -> float:
+    """A length in m (``power=3``: a volume in m³) from a number with its unit: 2.5um, 91.6um3.
+
+    The unit is required (a bare 25 is not 25 m): nm, um (µm), mm, cm or m; a volume takes the
+    cube, written um3, um^3 or µm³. Only the grammar is checked here: the plausible lengths are
+    the rule of the types that hold them (:class:`plgafit.healing.PoreGeometry`,
+    :class:`plgafit.healing.population.PorePopulation`), the same for the CLI and the library.
+
+    Raises
+    ------
+    UsageError
+        Naming ``option`` and the text, for a text that is not a positive finite length.
+    """
+    what = "volume" if power == 3 else "length"
+    example = "91.6um3" if power == 3 else "2.5um"
+    m = re.fullmatch(_QUANTITY, text)
+    if not m:
+        raise UsageError(f"{option}: a {what} with its unit such as {example} was expected, "
+                     f"not {text!r}")
+    if m.group(2) is None:
+        raise UsageError(f"{option} {text}: the {what} has no unit; write it with one, such as "
+                     f"{example} (nm, um, mm, cm or m{'³' if power == 3 else ''})")
+    if (m.group(3) is not None) != (power == 3):
+        raise UsageError(f"{option} {text}: a {what} was expected, such as {example}")
+    try:
+        unit = parse_unit(m.group(2), "length")
+    except ValueError:
+        raise UsageError(f"{option} {text}: unknown unit {m.group(2)!r}; expected nm, um, mm, "
+                     "cm or m" + (" cubed (um3)" if power == 3 else "")) from None
+    value = float(m.group(1)) * unit.scale**power
+    if not (math.isfinite(value) and value > 0):
+        raise UsageError(f"{option} {text}: a positive {what} was expected")
+    return value
+
+
+def parse_duration(text: str, option: str) -> float:
+    """A duration in s from a number with its unit: 24h, 90min, 3600s, 2d."""
+    m = re.fullmatch(r"\s*([0-9.eE+-]+)\s*(s|min|h|d)\s*", text or "")
+    value = None
+    if m:
+        try:
+            value = float(m.group(1)) * _DURATION_UNITS[m.group(2)]
+        except ValueError:
+            value = None
+    if value is None or not (math.isfinite(value) and value > 0):
+        raise UsageError(f"{option} takes a duration with its unit such as 24h, 90min, 3600s "
+                     f"or 2d, not {text!r}")
+    return value
+
+
+def parse_celsius(text: str, option: str | None = None, span: tuple[float, float] | None = None
+                  ) -> float:
+    """A temperature typed in °C, in K; with ``span`` (K), inside it."""
+    try:
+        T = float(text) + ZERO_CELSIUS
+    except ValueError:
+        raise UsageError(f"a temperature in °C was expected, not {text!r}") from None
+    if not math.isfinite(T) or T <= 0:
+        raise UsageError(f"temperature {text} °C is not a finite temperature above 0 K")
+    if span is not None and not span[0] <= T <= span[1]:
+        lo, hi = span
+        raise UsageError(f"{option} {text}: a temperature in °C within {lo - ZERO_CELSIUS:g} to "
+                     f"{hi - ZERO_CELSIUS:g} °C, the range a card holds, was expected")
+    return T
+
+
+def parse_temperatures(text: str, option: str = "--temperature") -> list[float]:
+    """Temperatures typed in °C, in K: one value, a comma list, or start:stop:step (stop
+    included); at most :data:`MAX_TEMPERATURES`."""
+    try:
+        parts = [float(x) for x in text.split(":" if ":" in text else ",")]
+    except ValueError:
+        parts = []
+    if not parts or (":" in text and not (len(parts) == 3 and parts[2] > 0
+                                          and math.isfinite(parts[1] - parts[0])
+                                          and parts[1] >= parts[0])):
+        raise UsageError(f"{option}: one value, a list '37,45,53' or 'start:stop:step' in "
+                     f"°C was expected, not {text!r}")
+    if ":" in text:
+        a, b, c = parts
+        n = math.floor((b - a) / c + 0.5) + 1
+        values = [a + i * c for i in range(n)] if n <= MAX_TEMPERATURES else []
+    else:
+        values, n = parts, len(parts)
+    if n > MAX_TEMPERATURES:
+        raise UsageError(f"{option} {text}: {n:.3g} temperatures; at most "
+                     f"{MAX_TEMPERATURES} are computed in one run")
+    return [parse_celsius(str(v)) for v in values]

@@ -201,7 +201,7 @@ _LAW = ["heal", "--gamma", "31e-3", "--eta0", "3.2e-26", "--Q", "206e3"]
     (["--volume", "91.6um", "--aspect", "0.357", "--H0", "25um", "--temperature", "50"],
      "a volume was expected"),
     (["--volume", "91.6um3", "--aspect", "1e-300", "--H0", "25um", "--temperature", "50"],
-     "--aspect 1e-300"),
+     "aspect a0/b0 = 1e-300 is outside the plausible range 0.001-1000"),   # the library's words
     (["--volume", "91.6um3", "--aspect", "0.357", "--H0", "25um", "--temperature", "323"],
      "323 °C is outside the plausible range -50-200 °C"),
     (["--volume", "91.6um3", "--aspect", "0.357", "--H0", "25um",

@@ -74,6 +74,10 @@ def test_time_to_seal_with_no_pore_covered_is_inf():
     # H0 = 25.0 is 25 m: PoreGeometry accepted it (the CLI refuses 25 m)
     (lambda: PoreGeometry(2.5 * UM, 7 * UM, 25.0), "H0 = 25 m is outside the plausible range"),
     (lambda: PoreGeometry(1e-300, 1e-300, 25 * UM), "a0 = 1e-300 m is outside"),
+    # the CLI's --volume/--aspect rule, now the type's (issue 19): the same words from both
+    (lambda: PoreGeometry.from_volume(91.6e-18, 1e-300, 25 * UM),
+     "aspect a0/b0 = 1e-300 is outside the plausible range 0.001-1000"),
+    (lambda: PoreGeometry.from_volume(1.0, 0.357, 25 * UM), "V0 = 1.0 m3 is outside"),
     (lambda: _population(H0=25.0), "pore 1: H0 = 25 m is outside"),
     (lambda: _population(a0=[[2.5 * UM, 3 * UM]]), r"a0 is one length per pore \(1-D\)"),
     (lambda: _population(b0=[7 * UM, 7 * UM, 7 * UM]), "b0 holds 3 values"),

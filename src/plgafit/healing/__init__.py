@@ -111,11 +111,19 @@ class PoreGeometry:
         if self.base not in ("free-slip", "no-slip"):
             raise UsageError(f"base must be 'free-slip' or 'no-slip', not {self.base!r}")
 
+    #: Plausible pore volumes, m³ (1 nm³ to 1 mm³), and aspect ratios a0/b0 (BAD_INPUTS.md V12).
+    VOLUME_RANGE = (1e-27, 1e-9)
+    ASPECT_RANGE = (1e-3, 1e3)
+
     @classmethod
     def from_volume(cls, V0: float, aspect: float, H0: float, **kw) -> PoreGeometry:
         """From the pore volume V0 = (2/3) π a0² b0 (m³) and the aspect ratio a0/b0."""
-        if not (V0 > 0 and aspect > 0):
-            raise UsageError("volume and aspect ratio must be positive")
+        for name, value, (lo, hi), unit in (("V0", V0, cls.VOLUME_RANGE, " m3"),
+                                            ("aspect a0/b0", aspect, cls.ASPECT_RANGE, "")):
+            if not (isinstance(value, int | float) and math.isfinite(value)
+                    and lo <= value <= hi):
+                raise UsageError(f"{name} = {value!r}{unit} is outside the plausible range "
+                                 f"{lo:g}-{hi:g}{unit}")
         b0 = (3.0 * V0 / (2.0 * math.pi * aspect**2)) ** (1.0 / 3.0)
         return cls(a0=aspect * b0, b0=b0, H0=H0, **kw)
 

@@ -29,7 +29,7 @@ from plgafit.healing.history import LN_VISCOSITY_MAX, FlowLaw, TemperatureHistor
 from plgafit.models.arrhenius import ln_tau
 from plgafit.models.solvent import fraction_lost
 
-__all__ = ["AnnealedMaterial", "SolventKinetics", "state_label"]
+__all__ = ["AnnealedMaterial", "SolventKinetics", "annealing_mode", "state_label"]
 
 
 @dataclass(frozen=True)
@@ -257,6 +257,30 @@ class AnnealedMaterial:
                                        a, edges[k + 1], xtol=1e-12, rtol=1e-13)
                 j += 1
         return out
+
+
+def annealing_mode(card: dict | None, mode: str | None = None
+                   ) -> tuple[str, AnnealedMaterial | None]:
+    """The annealing mode of a prediction and the card's annealed material (None without
+    states): ``mode`` as asked, by default ``coupled`` for a card with annealed states and
+    ``none`` otherwise. The one dispatch that heal, the bands, the report and design share.
+
+    Raises
+    ------
+    UsageError
+        For a mode other than none, full and coupled, or full or coupled without states.
+    """
+    from plgafit.vocabulary import ANNEALING_MODES
+
+    if mode is not None and mode not in ANNEALING_MODES:
+        raise UsageError(f"--annealing is {', '.join(ANNEALING_MODES)}, not {mode!r}")
+    if card is None or not card.get("annealed"):
+        if mode not in (None, "none"):
+            raise UsageError(f"--annealing {mode}: " + (
+                "it needs a --card with annealed states" if card is None else
+                "the card holds no annealed states (plgafit card --annealed)"))
+        return "none", None
+    return mode or "coupled", AnnealedMaterial.from_card(card)
 
 
 def state_label(state: dict) -> str:

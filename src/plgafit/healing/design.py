@@ -132,23 +132,17 @@ def _bootstrap(counts: np.ndarray, n: int, rng) -> np.ndarray:
     return rng.multinomial(total, counts / counts.sum(), size=n).astype(float)
 
 
-def _material(card: dict, mode: str):
+def _material(card: dict, mode: str | None):
     """(kind, model) of the draws: a rescaling of time by one material state, or the coupled
-    integration."""
-    from plgafit.healing.annealing import AnnealedMaterial
+    integration (the mode as :func:`plgafit.healing.annealing.annealing_mode` resolves it)."""
+    from plgafit.healing.annealing import annealing_mode
     from plgafit.healing.bands import CoupledUncertainty, MaterialUncertainty
 
-    if mode == "none":
-        return "rescale", MaterialUncertainty.from_card(card)
-    if not card.get("annealed"):
-        raise UsageError(f"--annealing {mode} needs a card with annealed states "
-                         "(plgafit card --annealed)")
-    if mode == "full":
-        state = AnnealedMaterial.from_card(card).fully_annealed(card)
-        return "rescale", MaterialUncertainty.from_card(state)
+    mode, annealed = annealing_mode(card, mode)
     if mode == "coupled":
         return "coupled", CoupledUncertainty.from_card(card)
-    raise UsageError(f"--annealing is none, full or coupled, not {mode!r}")
+    state = annealed.fully_annealed(card) if mode == "full" else card
+    return "rescale", MaterialUncertainty.from_card(state)
 
 
 def design_process(card: dict, population: PorePopulation, *, temperatures, seal: float = 0.95,

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -156,6 +157,11 @@ class FlowLaw:
     gamma_over_eta
         A fixed γ/μ, m/s, for a rate known directly.
     """
+
+    #: The plausible ranges it holds its inputs to, (low, high, SI unit), for the CLI's
+    #: options too.
+    RANGES: ClassVar[dict] = {"gamma": (*GAMMA_RANGE, "N/m"), "Q": (*Q_RANGE, "J/mol"),
+                              "gamma_over_eta": (*RATE_RANGE, "m/s")}
 
     gamma: float | None = None
     viscosity: ArrheniusViscosity | ShearViscosity | None = None

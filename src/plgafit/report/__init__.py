@@ -218,56 +218,42 @@ def _hold_row(fit: dict) -> dict:
 def healing_table(card: dict, temperatures_C=HEALING_TEMPERATURES_C, *, seed: int = 0):
     """t85(T) of the paper's Fig. 9 pore (:data:`plgafit.pipeline.REFERENCE_PORE`), with the
     card's value, the Monte Carlo median and the 68 % and 95 % bands, in hours; for each
-    annealing mode when the card holds annealed states (``none``, ``full``, ``coupled``).
+    annealing mode when the card holds annealed states (``none``, ``full``, ``coupled``), each
+    one :func:`plgafit.pipeline.prediction.predict`.
     """
     import pandas as pd
 
-    from plgafit.healing import FlowLaw, PoreGeometry, TemperatureHistory, heal
-    from plgafit.healing.bands import coupled_time_bands, healing_time_bands
+    from plgafit.healing import FlowLaw, PoreGeometry, TemperatureHistory
+    from plgafit.healing.annealing import annealing_mode
     from plgafit.pipeline import REFERENCE_PORE
+    from plgafit.pipeline.prediction import predict
 
     pore = PoreGeometry.from_volume(REFERENCE_PORE["V0"], REFERENCE_PORE["aspect"],
                                     REFERENCE_PORE["H0"])
-    law = FlowLaw.from_card(card)
-    res = heal(pore, law, TemperatureHistory.isothermal(ZERO_CELSIUS + 50.0), level="auto")
-    xi = res.xi
     T = ZERO_CELSIUS + np.asarray(temperatures_C, dtype=float)
-    modes = ["none"]
-    material = None
-    if card.get("annealed"):
-        from plgafit.healing.annealing import AnnealedMaterial
-
-        material = AnnealedMaterial.from_card(card)
-        modes += ["full", "coupled"]
+    _, material = annealing_mode(card)
+    modes = ["none"] if material is None else ["none", "full", "coupled"]
     rows, band_notes = [], []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ExtrapolationWarning)  # stated in the table's notes
         for mode in modes:
-            if mode == "coupled":
-                bands = [coupled_time_bands(card, xi, TemperatureHistory.isothermal(t),
-                                            n=DRAWS[mode], seed=seed) for t in T]
-                own = [material.time_at(TemperatureHistory.isothermal(t), xi)[0] for t in T]
-                band_notes += [n for b in bands for n in b["notes"]]
-                bands = {"median_s": [b["median_s"] for b in bands],
-                         "low_s": {k: [b["low_s"][k] for b in bands] for k in ("68", "95")},
-                         "high_s": {k: [b["high_s"][k] for b in bands] for k in ("68", "95")}}
-            else:
-                source = card if mode == "none" else material.fully_annealed(card)
-                mode_law = law if mode == "none" else material.law("full")
-                bands = healing_time_bands(source, xi, T, n=DRAWS[mode], seed=seed)
-                band_notes += bands["notes"]
-                own = [xi[0] / float(mode_law.rate(t)) for t in T]
-            for i, t in enumerate(T):
+            run = predict(pore, card=card, temperatures=T.tolist(), fractions=(0.85,),
+                          mode=mode, bands=(68, 95), draws=DRAWS[mode], seed=seed,
+                          extrapolate=True)
+            for t, entry in zip(T, run.entries, strict=True):
+                band = entry["band"]
+                band_notes += band["notes"]
                 rows.append({
                     "annealing": mode, "T [°C]": t - ZERO_CELSIUS,
-                    "t85, card values [h]": own[i] / 3600.0,
-                    "t85, median [h]": bands["median_s"][i][0] / 3600.0,
-                    "68 % band from [h]": bands["low_s"]["68"][i][0] / 3600.0,
-                    "68 % band to [h]": bands["high_s"]["68"][i][0] / 3600.0,
-                    "95 % band from [h]": bands["low_s"]["95"][i][0] / 3600.0,
-                    "95 % band to [h]": bands["high_s"]["95"][i][0] / 3600.0})
+                    "t85, card values [h]": entry["healing"][0]["t_s"] / 3600.0,
+                    "t85, median [h]": band["median_s"][0] / 3600.0,
+                    "68 % band from [h]": band["low_s"]["68"][0] / 3600.0,
+                    "68 % band to [h]": band["high_s"]["68"][0] / 3600.0,
+                    "95 % band from [h]": band["low_s"]["95"][0] / 3600.0,
+                    "95 % band to [h]": band["high_s"]["95"][0] / 3600.0})
+    res = run.results[0]
     notes = []
-    lo, hi = law.T_range or (T.min(), T.max())
+    lo, hi = FlowLaw.from_card(card).T_range or (T.min(), T.max())
     outside = [f"{t - ZERO_CELSIUS:g}" for t in T if t < lo - 0.5 or t > hi + 0.5]
     if outside:
         notes.append(f"At {', '.join(outside)} °C the card's laws are extrapolated (fitted "
@@ -275,8 +261,8 @@ def healing_table(card: dict, temperatures_C=HEALING_TEMPERATURES_C, *, seed: in
     if material is not None:
         notes += material.check(TemperatureHistory.isothermal(float(T.min())))
     notes += [f"{n[0].upper()}{n[1:]}." for n in dict.fromkeys(band_notes)]
-    how = {"level": res.level, "reason": res.reason, "xi_85_m": float(xi[0]), "notes": notes,
-           "draws": {m: DRAWS[m] for m in modes},
+    how = {"level": res.level, "reason": res.reason, "xi_85_m": float(res.xi[0]),
+           "notes": notes, "draws": {m: DRAWS[m] for m in modes},
            "pore": f"V0 = {REFERENCE_PORE['V0'] * 1e18:g} um^3, a0/b0 = "
                    f"{REFERENCE_PORE['aspect']:.3g}, H0 = {REFERENCE_PORE['H0'] * 1e6:g} um"}
     return pd.DataFrame(rows), how

@@ -1,0 +1,396 @@
+"""The healing workflows: a card and a pore to healing times, their inverse, and process design.
+
+Each is one call that the CLI (``heal``, ``fit-healing``, ``design``, ``table build``), the
+report and a notebook share, so the annealing modes, the bands and the temperature rules are
+decided here once:
+
+- :func:`predict`: the healing times of one pore along isothermal holds or one history, in the
+  annealing mode asked (``none``, ``full``, ``coupled``), with the bands of the card's
+  uncertainties (PHYSICS.md §3, §4; paper Eqs. 13-14);
+- :func:`fit_healing_times`: γ/μ0 (and Q) from observed healing times of one pore;
+- :func:`design`: the hold that seals a share of a pore population with a stated confidence,
+  and its files;
+- :func:`build_table`: the master-curve table of the ``table`` level.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from plgafit.constants import MAX_TIME, ZERO_CELSIUS
+from plgafit.errors import LoaderError, UsageError
+from plgafit.healing import FlowLaw, HealingResult, PoreGeometry, TemperatureHistory, heal
+from plgafit.healing.annealing import annealing_mode
+from plgafit.healing.population import PorePopulation
+
+__all__ = ["DESIGN_FILES", "MAX_PROFILES", "HealingPrediction", "HealingTimesFit", "PorePopulation",
+           "build_table", "check_design_output", "check_temperatures", "design",
+           "fit_healing_times", "material_card", "predict"]
+
+#: Most surface profiles :func:`predict` writes (each is a full profile in the JSON and the
+#: figure; 20,000 ran past 180 s).
+MAX_PROFILES = 100
+#: The files ``design(output=DIR)`` writes.
+DESIGN_FILES = ("design.json", "window.csv", "window.png")
+#: What a healing band is computed from, by annealing mode.
+_BAND_SOURCE = {
+    False: "the card's gamma, E_r, E_s and tau_m, tau_s groups with their correlations and dof; "
+           "t = xi mu(T)/gamma",
+    True: "every state's gamma, E_r, E_s and tau_m, tau_s groups and the solvent rate group of "
+          "the card, with their correlations and dof; xi integrated along the coupled state "
+          "X(t) for each draw",
+}
+_COUPLED_DEFINITION = ("gamma(X) and mu(T, X) interpolated linearly in X between the card's "
+                       "states, X(t) the solvent lost along the history (Eq. 14)")
+
+
+def material_card(path: str | os.PathLike, assume: dict[str, float] | None = None) -> dict:
+    """The card at ``path``, with the relative stderrs ``assume`` given to inputs it states
+    without one (:func:`plgafit.healing.bands.assume_stderrs`; BAD_INPUTS.md V16)."""
+    from plgafit.card import load_card
+    from plgafit.healing.bands import assume_stderrs
+
+    return assume_stderrs(load_card(path), dict(assume or {}))
+
+
+def check_temperatures(law: FlowLaw, temperatures, extrapolate: bool) -> None:
+    """Refuse temperatures (K) outside the material's plausible range unless ``extrapolate``
+    (``--extrapolate``): heal, design and export take the same rule (BAD_INPUTS.md V15)."""
+    span = law.plausible_range()
+    if span is None:
+        return
+    lo, hi = span
+    bad = [T for T in temperatures if not lo <= T <= hi]
+    if bad and not extrapolate:
+        raise UsageError(f"temperature {bad[0] - ZERO_CELSIUS:.6g} °C is outside the plausible "
+                         f"range {lo - ZERO_CELSIUS:.4g}-{hi - ZERO_CELSIUS:.4g} °C of this "
+                         "material "
+                         f"({law.plausible_range_text()}); give the temperature in °C, or pass "
+                         "--extrapolate to compute it anyway")
+
+
+def _check_profiles(profiles: Sequence[float]) -> list[float]:
+    profiles = [float(t) for t in profiles]
+    if len(profiles) > MAX_PROFILES:
+        raise UsageError(f"--profile-times asks {len(profiles):,} profiles; at most "
+                         f"{MAX_PROFILES} are written")
+    bad = [t for t in profiles if not (0.0 < t <= MAX_TIME)]
+    if bad:
+        raise UsageError(f"--profile-times: {bad[0]!r} is not a time in (0, {MAX_TIME:g}] s")
+    return profiles
+
+
+@dataclass
+class HealingPrediction:
+    """What :func:`predict` returns: one entry per run (an isothermal hold or the history).
+
+    ``entries`` are the JSON of ``plgafit heal --json``: each :meth:`HealingResult.summary`
+    with its temperature, the fitted range and whether it is extrapolated, the annealing mode
+    and, with bands, the ``band`` of each healing time.
+    """
+
+    geometry: PoreGeometry
+    fractions: tuple[float, ...]
+    mode: str
+    entries: list[dict] = field(default_factory=list)
+    results: list[HealingResult] = field(default_factory=list)
+
+    def summary(self) -> list[dict]:
+        """The entries (``heal --json``)."""
+        return self.entries
+
+
+def _runs(temperatures, history) -> list[tuple[float | None, TemperatureHistory]]:
+    if (temperatures is None) == (history is None):
+        raise UsageError("give --temperature (°C) or --history FILE")
+    if history is not None:
+        return [(None, history)]
+    return [(float(T), TemperatureHistory.isothermal(T)) for T in temperatures]
+
+
+def predict(geometry: PoreGeometry, *, card: dict | None = None, law: FlowLaw | None = None,
+            temperatures: Sequence[float] | None = None,
+            history: TemperatureHistory | None = None, fractions: Sequence[float] = (0.85,),
+            mode: str | None = None, level: str = "auto", rtol: float = 0.01,
+            profiles: Sequence[float] = (), datum: str = "initial",
+            time_budget: float | None = 600.0, table: str | os.PathLike | None = None,
+            bands: Sequence[float] = (), band_method: str = "mc", draws: int = 10_000,
+            seed: int | None = 0, assume: dict[str, float] | None = None,
+            extrapolate: bool = False,
+            progress: Callable[[float], None] | None = None) -> HealingPrediction:
+    """The healing times of one pore from a card (or a flow law), along isothermal holds at
+    ``temperatures`` (K) or along one ``history``.
+
+    Parameters
+    ----------
+    geometry
+        The pore.
+    card, law
+        The material: a card (μ(T) of Eq. 13, γ, and its annealed states), or a
+        :class:`FlowLaw` without a card (no annealing, no bands).
+    temperatures, history
+        Isothermal holds (K), or one :class:`TemperatureHistory`; exactly one of them.
+    fractions
+        Healed fractions whose times are asked.
+    mode
+        Annealing mode for a card with annealed states: ``none`` (the as-made state),
+        ``full`` (the most annealed state) or ``coupled`` (γ and μ along the solvent state
+        X(t) of Eq. 14); default ``coupled`` when the card has states, else ``none``.
+    level, rtol, profiles, datum, time_budget, table
+        As for :func:`plgafit.healing.heal` (``table``: the path of a master-curve table).
+    bands, band_method, draws, seed, assume
+        Central bands (percent) of each time from the card's correlated uncertainties
+        (:mod:`plgafit.healing.bands`): Monte Carlo (``mc``, ``draws`` draws, ``seed``) or
+        first order (``linear``); ``assume`` gives relative stderrs to inputs the card states
+        without one.
+    extrapolate
+        Compute at temperatures outside the material's plausible range.
+    progress
+        Called with the done fraction of a long (nonlinear) run.
+
+    Raises
+    ------
+    UsageError
+        For a request that contradicts itself or the card (bands without a card, an annealing
+        mode the card cannot give, temperatures outside the plausible range).
+    """
+    if law is None and card is None:
+        raise UsageError("give the material: --card, or --gamma with --eta0 and --Q, or "
+                         "--gamma-over-eta (with --Q for an Arrhenius law)")
+    if law is None:
+        law = FlowLaw.from_card(card)
+    mode, annealed = annealing_mode(card, mode)
+    if mode == "full":
+        law = annealed.law("full")
+    profiles = _check_profiles(profiles)
+    runs = _runs(temperatures, history)
+    check_temperatures(law, history.temperatures if history is not None else
+                       [T for T, _ in runs], extrapolate)
+    if bands and card is None:
+        raise UsageError("--band needs --card: the bands come from the card's uncertainties")
+    curves = None
+    if table is not None:
+        from plgafit.healing import table as master_curves
+
+        curves = master_curves.read(table)
+    out = HealingPrediction(geometry, tuple(fractions), mode)
+    for T, hist in runs:
+        res = heal(geometry, law, hist, fractions=list(fractions), level=level, rtol=rtol,
+                   profiles=profiles, progress=progress, datum=datum, time_budget=time_budget,
+                   curves=curves)
+        out.results.append(res)
+        entry = {"temperature_C": None if T is None else round(T - ZERO_CELSIUS, 6),
+                 **res.summary()}
+        if law.T_range is not None:
+            # stated with the result, not only on stderr (issue 18 §5)
+            entry["extrapolated"] = law.extrapolated(hist.temperatures if T is None else [T])
+            entry["fitted_range_C"] = [round(x - ZERO_CELSIUS, 6) for x in law.T_range]
+        if annealed is not None:
+            _apply_annealing(entry, mode, annealed, law, hist, res)
+        if T is not None and law.viscosity is not None:
+            entry["material"] = dict(entry["material"],
+                                     viscosity_Pa_s=math.exp(float(law.ln_viscosity(T))))
+        out.entries.append(entry)
+    if bands:
+        material = annealed.fully_annealed(card) if mode == "full" else card
+        _add_bands(material, runs, out, coupled=mode == "coupled", bands=list(bands),
+                   method=band_method, draws=draws, seed=seed, assume=dict(assume or {}))
+    return out
+
+
+def _apply_annealing(entry: dict, mode: str, annealed, law, history, res) -> None:
+    """Record the mode; for ``coupled``, replace the times and the curve by the coupled
+    prediction (the same reduced times, reached along X(t))."""
+    entry["annealing"] = {"mode": mode, "states": list(annealed.labels),
+                          "solvent_state_X": list(annealed.X),
+                          "notes": annealed.check(history)}
+    if mode != "coupled":
+        return
+    curve_t = np.asarray(entry["curve"]["t_s"])
+    on = curve_t > 0
+    xi = np.concatenate([np.asarray(res.xi), history.xi(law, curve_t[on])])
+    times = annealed.time_at(history, xi)  # one integration for the fractions and the curve
+    for h, t in zip(entry["healing"], times[:len(res.xi)], strict=True):
+        h["t_s"] = float(t)
+    coupled = np.zeros_like(curve_t)
+    coupled[on] = times[len(res.xi):]
+    entry["curve"]["t_s"] = coupled.tolist()
+    entry["material"] = dict(entry["material"], definition=_COUPLED_DEFINITION)
+
+
+def _add_bands(card: dict, runs, out: HealingPrediction, *, coupled: bool, bands, method: str,
+               draws: int, seed, assume: dict) -> None:
+    """Each entry's ``band``: median and bands of its healing times (issue 11 §3), from the
+    reduced times ξ of the run and the correlated uncertainties of ``card``
+    (:func:`plgafit.healing.bands.healing_time_bands`, or along a history
+    :func:`~plgafit.healing.bands.history_time_bands`; ``coupled``: every state's and the
+    solvent kinetics' uncertainties, :func:`~plgafit.healing.bands.coupled_time_bands`).
+    """
+    from plgafit.healing.bands import coupled_time_bands, healing_time_bands, history_time_bands
+
+    options = {"method": method, "n": draws, "seed": seed, "bands": bands, "assume": assume}
+    for (T, history), res, entry in zip(runs, out.results, out.entries, strict=True):
+        # the same seed for every temperature: the bands of one run come from the same draws
+        if coupled:
+            band = coupled_time_bands(card, res.xi, history, **options)
+        elif T is None:
+            band = history_time_bands(card, res.xi, history, **options)
+        else:
+            band = healing_time_bands(card, res.xi, [T], **options)
+            band = {**band, "median_s": band["median_s"][0],
+                    "low_s": {b: v[0] for b, v in band["low_s"].items()},
+                    "high_s": {b: v[0] for b, v in band["high_s"].items()}}
+        entry["band"] = {
+            "method": band["method"], "draws": band["n"], "bands_percent": band["bands"],
+            "median_s": band["median_s"], "low_s": band["low_s"], "high_s": band["high_s"],
+            "exact_inputs": band["exact"], "notes": band["notes"],
+            "source": _BAND_SOURCE[coupled],
+        }
+
+
+# ---- the inverse: γ/μ0 and Q from observed healing times ----------------------------------------
+
+@dataclass
+class HealingTimesFit:
+    """What :func:`fit_healing_times` returns: the fit of Eq. 13's law to the observed times,
+    the healing result of the pore at a unit rate, and its reduced time at each fraction."""
+
+    fit: Any
+    geometry: PoreGeometry
+    result: HealingResult
+    xi: dict[float, float]
+
+    def summary(self) -> dict:
+        """The JSON of ``plgafit fit-healing --json``."""
+        g = self.geometry
+        return {"fit": self.fit.summary(), "level": self.result.level,
+                "reason": self.result.reason,
+                "geometry_m": {"a0": g.a0, "b0": g.b0, "H0": g.H0},
+                "reduced_time_m": {str(f): x for f, x in self.xi.items()}}
+
+
+def _check_observed(path, cols, Q: float | None) -> None:
+    """Refuse observed healing times and temperatures no experiment gives, and a fixed Q
+    outside heal's range, naming the file and the data row (issue 18 §2; V12, V15)."""
+    from plgafit.card import TEMPERATURE_RANGE
+    from plgafit.healing.history import Q_RANGE
+
+    lo, hi = TEMPERATURE_RANGE
+    T, t = cols["temperature"], cols["time"]
+    for bad, what in ((~((T >= lo) & (T <= hi)),
+                       f"a temperature within {lo - ZERO_CELSIUS:g} to {hi - ZERO_CELSIUS:g} °C"),
+                      (~(np.isfinite(t) & (t > 0) & (t <= MAX_TIME)),
+                       f"a healing time above 0 and at most {MAX_TIME:g} s")):
+        if bad.any():
+            k = int(np.flatnonzero(bad)[0])
+            raise LoaderError(path, f"data row {k + 1}: {T[k] - ZERO_CELSIUS:.6g} °C, "
+                              f"{t[k]:.6g} s", expected=what)
+    if Q is not None:
+        lo_Q, hi_Q = Q_RANGE
+        if not (math.isfinite(Q) and lo_Q <= Q <= hi_Q):
+            raise UsageError(f"--Q {Q!r} is outside the plausible range {lo_Q:g}-{hi_Q:g} "
+                             "J/mol")
+
+
+def fit_healing_times(path: str | os.PathLike, geometry: PoreGeometry, *, healed: float = 0.85,
+                      Q: float | None = None, level: str = "auto") -> HealingTimesFit:
+    """γ/μ0 (and Q) from a CSV of observed healing times of one pore (issue 11 §2).
+
+    The file has ``temperature [°C], time [s]`` and optionally ``stderr [s]`` and ``healed``
+    (the fraction, default ``healed``). The pore's reduced time ξ_f at each fraction is
+    computed once at a unit rate γ/μ = 1 m/s; then t = ξ_f μ(T)/γ is fitted by
+    :func:`plgafit.fitting.healing.fit_healing` (``Q`` fixed if given).
+    """
+    from plgafit.fitting.healing import fit_healing
+    from plgafit.io.history import read_columns
+
+    cols = read_columns(path, {"temperature": "temperature", "time": "time",
+                               "stderr": "time", "healed": None},
+                        required=("temperature", "time"),
+                        expected="temperature [°C],time [s],stderr [s],healed",
+                        what="a table of healing times")
+    _check_observed(path, cols, Q)
+    fractions = cols.get("healed", np.full(cols["time"].shape, healed))
+    if not np.all((fractions > 0) & (fractions < 1)):
+        raise UsageError(f"{path}: every healed fraction must lie in (0, 1)")
+    unit = FlowLaw(gamma_over_eta=1.0)
+    wanted = sorted(set(fractions.tolist()))
+    res = heal(geometry, unit, TemperatureHistory.isothermal(300.0), fractions=wanted,
+               level=level)
+    xi = np.array([res.xi[wanted.index(f)] for f in fractions.tolist()])
+    fit = fit_healing(cols["temperature"], cols["time"], xi, sigma_t=cols.get("stderr"), Q=Q)
+    return HealingTimesFit(fit, geometry, res, dict(zip(wanted, res.xi, strict=True)))
+
+
+# ---- process design -----------------------------------------------------------------------------
+
+def check_design_output(folder: str | os.PathLike) -> Path:
+    """Create ``folder`` and refuse it if a design file there would overwrite an input, before
+    any work (:func:`plgafit.atomic.check_output`)."""
+    from plgafit.atomic import check_output
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    for name in DESIGN_FILES:
+        check_output(folder / name)
+    return folder
+
+
+def design(card: dict, population, *, temperatures: Sequence[float], extrapolate: bool = False,
+           mode: str | None = None, output: str | os.PathLike | None = None, client=None,
+           **options):
+    """The hold time at each temperature (K) that seals a share of ``population`` with a stated
+    confidence (:func:`plgafit.healing.design.design_process`, whose ``options`` it takes),
+    under heal's temperature rule, in the annealing ``mode`` (default ``coupled`` for a card
+    with annealed states). With ``output`` the folder gets ``design.json``, the process
+    window ``window.csv`` and its figure ``window.png``, written together atomically.
+    """
+    from plgafit.healing.design import design_process
+
+    mode, _ = annealing_mode(card, mode)
+    check_temperatures(FlowLaw.from_card(card), temperatures, extrapolate)  # heal's rule (V15)
+    folder = None if output is None else check_design_output(output)
+    result = design_process(card, population, temperatures=temperatures, mode=mode,
+                            client=client, **options)
+    if folder is not None:
+        _write_design(result, folder)
+    return result
+
+
+def _write_design(result, folder: Path) -> None:
+    import json
+
+    from plgafit import __version__
+    from plgafit.atomic import MARKER, write_all_atomic
+    from plgafit.plotting import figure_png, plot_process_window
+
+    csv = (f"# process window: {MARKER} {__version__}\n"
+           "temperature [°C],time [s],probability of sealing the share,median share "
+           "sealed\n" + "".join(f"{r['temperature_C']:.6g},{r['time_s']:.6g},"
+                                f"{r['probability']:.6g},{r['sealed_median']:.6g}\n"
+                                for r in result.window_rows()))
+    doc = {"format": "plgafit.process-design", "written_by": f"{MARKER} {__version__}",
+           **result.summary()}
+    write_all_atomic([(folder / "design.json", json.dumps(doc, indent=2).encode()),
+                      (folder / "window.csv", csv.encode()),
+                      (folder / "window.png", figure_png(plot_process_window(result)))])
+
+
+def build_table(grid_path: str | os.PathLike, out: str | os.PathLike, *, client=None):
+    """The master-curve table of the ``table`` level from the grid file at ``grid_path``,
+    written to ``out`` (:func:`plgafit.healing.tablebuild.build_table`, resumable from its
+    checkpoint). Returns the grid and the table's content."""
+    from plgafit.atomic import check_output
+    from plgafit.healing.tablebuild import Grid
+    from plgafit.healing.tablebuild import build_table as build
+
+    grid = Grid.read(grid_path)
+    check_output(out)  # before any work: never over an input
+    return grid, build(grid, out, client=client)
