@@ -30,7 +30,8 @@ from plgafit.constants import ZERO_CELSIUS
 from plgafit.errors import PlgafitWarning
 from plgafit.healing import TemperatureHistory
 from plgafit.healing.annealing import AnnealedMaterial
-from plgafit.healing.bands import CoupledUncertainty, coupled_time_bands, healing_time_bands
+from plgafit.healing.bands import coupled_time_bands, healing_time_bands
+from plgafit.healing.uncertainty import CoupledUncertainty
 from plgafit.pipeline import Anneal, characterize
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -59,7 +59,8 @@ def test_import_and_help_stay_light():
     # the parser needs only argparse and plgafit.vocabulary (benchmarks/cli_startup.py times it)
     code = ("import sys, plgafit, plgafit.cli; plgafit.cli.build_parser(); "
             "bad = [m for m in ('numpy', 'plgafit.io', 'plgafit.types', 'json', 'logging', "
-            "'matplotlib', 'lmfit', 'scipy', 'pandas', 'plgafit.cli.commands') "
+            "'matplotlib', 'lmfit', 'scipy', 'pandas', 'plgafit.cli.commands', "
+            "'plgafit.cli.healing_verbs') "
             "if m in sys.modules]; print(','.join(bad))")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           check=True)

@@ -53,7 +53,7 @@ def _text(page: str) -> str:
 
 
 def test_every_card_quantity_is_on_the_page_in_display_units(made):
-    from plgafit.report import _quantities
+    from plgafit.report.tables import _quantities
 
     card, out = made
     page = (out / "report.html").read_text(encoding="utf-8")
@@ -316,6 +316,6 @@ def test_numbers_are_rounded_to_their_stderr_with_excel_formats():
     assert excel_format(4.0, 5) == "0.00000" and excel_format(44.9999, 4) == "0.0000"
     # 1.234e-7 to 10 decimals keeps 4 significant digits; 5.0e9 to 1e8 keeps 2
     assert excel_format(1.234e-7, 10) == "0.000E+00" and excel_format(5.0e9, -8) == "0.0E+00"
-    from plgafit.report import _table_html
+    from plgafit.report.html import _table_html
 
     assert "<td>4.00000</td><td>0.00099</td>" in _table_html(df)

@@ -72,6 +72,71 @@ def test_imports_go_down_the_layers(path):
         )
 
 
+# The CLI parses, calls and prints (issue 19): it reaches the healing workflows through
+# pipeline/ and the public types of plgafit.healing (PoreGeometry, FlowLaw, TemperatureHistory),
+# never a module inside healing/.
+CLI_FILES = sorted((SRC / "cli").glob("*.py"))
+
+
+@pytest.mark.parametrize("path", CLI_FILES, ids=[p.name for p in CLI_FILES])
+def test_the_cli_reaches_healing_only_through_the_pipeline_and_public_types(path):
+    inside = [f"line {lineno}: {module}" for lineno, module in _imports(path)
+              if module.startswith("plgafit.healing.")]
+    assert not inside, f"cli/{path.name} imports healing internals: {inside}"
+
+
+def test_the_cli_rule_catches_an_import_of_a_healing_module(tmp_path):
+    planted = tmp_path / "verb.py"
+    planted.write_text("def cmd():\n    from plgafit.healing.bands import healing_time_bands\n")
+    assert [m for _, m in _imports(planted)] == ["plgafit.healing.bands"]
+
+
+# Sizes a reader can hold (issue 19): no function body over 120 lines (its docstring aside), no
+# module over 600 lines unless it is one cohesive algorithm, named here with why.
+MAX_FUNCTION_LINES = 120
+MAX_MODULE_LINES = 600
+LARGE_MODULES: dict[str, str] = {}
+
+
+def _long_functions(tree: ast.AST):
+    for node in ast.walk(tree):
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+            body = node.body
+            if len(body) > 1 and isinstance(body[0], ast.Expr) \
+                    and isinstance(body[0].value, ast.Constant):
+                body = body[1:]   # the docstring
+            lines = node.end_lineno - body[0].lineno + 1
+            if lines > MAX_FUNCTION_LINES:
+                yield f"{node.name} ({lines} lines)"
+
+
+@pytest.mark.parametrize("path", FILES, ids=[str(p.relative_to(SRC)) for p in FILES])
+def test_no_function_is_longer_than_a_reader_can_hold(path):
+    long = list(_long_functions(ast.parse(path.read_text(encoding="utf-8"))))
+    assert not long, f"{path.relative_to(SRC)}: {long} over {MAX_FUNCTION_LINES} lines"
+
+
+def test_the_function_rule_counts_code_not_the_docstring():
+    body = "".join(f"    x{i} = {i}\n" for i in range(MAX_FUNCTION_LINES))
+    doc = '    """' + "words\n" * 50 + '"""\n'
+    assert not list(_long_functions(ast.parse("def f():\n" + doc + body)))
+    assert list(_long_functions(ast.parse("def f():\n" + body + "    x = 0\n"))) == \
+        [f"f ({MAX_FUNCTION_LINES + 1} lines)"]
+
+
+@pytest.mark.parametrize("path", FILES, ids=[str(p.relative_to(SRC)) for p in FILES])
+def test_no_module_is_larger_than_one_job(path):
+    rel = str(path.relative_to(SRC))
+    n = len(path.read_text(encoding="utf-8").splitlines())
+    assert n <= MAX_MODULE_LINES or rel in LARGE_MODULES, (
+        f"{rel}: {n} lines; split it by job, or name it in LARGE_MODULES as one algorithm")
+
+
+@pytest.mark.parametrize("rel", list(LARGE_MODULES))
+def test_each_large_module_is_still_large(rel):
+    assert len((SRC / rel).read_text(encoding="utf-8").splitlines()) > MAX_MODULE_LINES
+
+
 # Each physics equation that models/ holds lives there alone (docs/CONTRIBUTING.md: fitters,
 # healing, export and synth call it). A rule is the equation, the models/ module that holds it,
 # and a pattern of its arithmetic in the ast-normalised source (docstrings dropped, so prose

@@ -7,7 +7,8 @@ fitters or numpy; each layer takes its list from here and a test checks that eve
 
 from __future__ import annotations
 
-__all__ = ["BASES", "DATUMS", "EXPORT_FORMATS", "FILE_FORMATS", "HEALING_LEVELS", "KIND_NAMES"]
+__all__ = ["BASES", "DATUMS", "EXPORT_FORMATS", "FILE_FORMATS", "FIT_KINDS", "HEALING_LEVELS",
+           "KIND_NAMES"]
 
 #: The five measurement kinds (:data:`plgafit.types.KINDS`).
 KIND_NAMES = ("stress_relaxation", "dma_temperature_sweep", "dma_frequency_sweep",
@@ -31,3 +32,11 @@ ANNEALING_MODES = ("none", "full", "coupled")
 
 #: Film-substrate conditions of the healing levels.
 BASES = ("free-slip", "no-slip")
+
+#: The fit-* verbs of the CLI and the measurement kinds each fits.
+FIT_KINDS = {
+    "fit-relaxation": ("stress_relaxation",),
+    "fit-dma": ("dma_temperature_sweep", "dma_frequency_sweep"),
+    "fit-contact-angle": ("contact_angle",),
+    "fit-tga": ("tga_isothermal",),
+}

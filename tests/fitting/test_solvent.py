@@ -28,12 +28,9 @@ from plgafit import synth
 from plgafit.constants import ZERO_CELSIUS
 from plgafit.errors import ConvergenceWarning, FitError
 from plgafit.fitting import FitResult
-from plgafit.fitting.solvent import (
-    fit_solvent_escape,
-    guess_start,
-    trust_check,
-)
+from plgafit.fitting.solvent import fit_solvent_escape, guess_start
 from plgafit.fitting.tga import fit_tga
+from plgafit.fitting.trust import trust_check
 from plgafit.io import load
 from plgafit.models.solvent import solvent_loss, solvent_loss_jacobian
 

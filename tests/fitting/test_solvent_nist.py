@@ -21,11 +21,8 @@ import numpy as np
 import pytest
 from scipy.optimize import leastsq
 
-from plgafit.fitting.solvent import (
-    fit_solvent_escape,
-    guess_start,
-    trust_check,
-)
+from plgafit.fitting.solvent import fit_solvent_escape, guess_start
+from plgafit.fitting.trust import trust_check
 from plgafit.models.solvent import solvent_loss_jacobian
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "nist-strd"

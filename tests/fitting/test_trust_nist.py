@@ -1,12 +1,12 @@
 """The trust check on the hard NIST StRD problems (BAD_INPUTS.md N3, N4, N5).
 
 plgafit fits no VFT law, no free sum of exponentials and no Gaussian peak, but its judge of a
-least-squares end point, :func:`plgafit.fitting.solvent.trust_check`, is written for any
+least-squares end point, :func:`plgafit.fitting.trust.trust_check`, is written for any
 solver and any model. Here scipy's trust-region solver fits MGH10 and Nelson (N3), Lanczos1-3
 (N4), and Eckerle4 and Gauss3 (N5) from both NIST starts, with analytic Jacobians, and the
 check judges each end point. The property NIST's sets are made to test: an end point the check
 trusts is the certified minimum (parameters to 6 digits, the covariance of
-:func:`plgafit.fitting.solvent._covariance` giving the certified standard deviations), and one
+:func:`plgafit.fitting.trust.covariance` giving the certified standard deviations), and one
 it does not trust is refused loudly — never a trusted wrong answer.
 
 Reference: NIST/ITL StRD nonlinear regression, certified values (tests/data/nist-strd).
@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 from scipy.optimize import least_squares
 
-from plgafit.fitting.solvent import _covariance, trust_check
+from plgafit.fitting.trust import covariance, trust_check
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "nist-strd"
 
@@ -112,7 +112,7 @@ def test_a_trusted_end_point_is_the_certified_minimum(name, start):
     np.testing.assert_allclose(sol.x, values, rtol=1e-6, err_msg=f"{name} {start}")
     # the certified SDs: sqrt(diag(RSS/dof (JᵀJ)⁻¹)); 1e-5 is what 6-digit parameters leave of
     # a covariance formed at them
-    cov = _covariance(J, rss / cert["degrees_of_freedom"])
+    cov = covariance(J, rss / cert["degrees_of_freedom"])
     sds = np.array([p["sd"] for p in cert["parameters"].values()])
     np.testing.assert_allclose(np.sqrt(np.diag(cov)), sds, rtol=1e-5, err_msg=name)
 
@@ -128,5 +128,5 @@ def test_nelson_b2_is_not_significant():
     # N3: Nelson's b2 is certified as 5.6e-9 ± 6.1e-9, a relative SD over 100 %: the data do
     # not fix it, which the stderr must show (the fitters flag it "parameter not significant")
     d, sol, J, r, _ = _solve("Nelson", "start2")
-    cov = _covariance(J, float(r @ r) / d["certified"]["degrees_of_freedom"])
+    cov = covariance(J, float(r @ r) / d["certified"]["degrees_of_freedom"])
     assert np.sqrt(cov[1, 1]) > abs(sol.x[1])

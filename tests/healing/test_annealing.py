@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from plgafit.constants import ZERO_CELSIUS
-from plgafit.errors import ExtrapolationWarning, UsageError
+from plgafit.errors import CardError, ExtrapolationWarning, UsageError
 from plgafit.healing import TemperatureHistory
 from plgafit.healing.annealing import SolventKinetics
 from tests.conftest import EXAMPLE
@@ -91,7 +91,8 @@ def test_outside_the_fitted_holds_warns_and_bad_values_are_refused(kinetics):
         SolventKinetics(C1=1.5, rate_law=kin.rate_law)
     with pytest.raises(UsageError):
         kin.state_of_anneal(-1.0, ZERO_CELSIUS + 65.0)
-    with pytest.raises(UsageError, match="/solvent/C1"):
+    # the card's error class, every missing pointer at once (issue 19)
+    with pytest.raises(CardError, match="lacks /solvent/C1, /solvent/rate:"):
         SolventKinetics.from_card({"solvent": {}})
 
 
@@ -255,7 +256,7 @@ def test_bands_of_the_fully_annealed_state_come_from_its_own_uncertainties(annea
 
 def _card_of_draw(card: dict, model, row: np.ndarray) -> dict:
     """The card with every uncertain quantity set to one parameter row of
-    :class:`~plgafit.healing.bands.CoupledUncertainty` (the inverse of its layout)."""
+    :class:`~plgafit.healing.uncertainty.CoupledUncertainty` (the inverse of its layout)."""
     import copy
 
     c = copy.deepcopy(card)
@@ -284,7 +285,7 @@ def test_coupled_times_of_any_draw_are_the_scalar_coupled_solution(annealed_card
     on pieces cut exactly at every kink) for the card's values and for drawn materials, whose
     states' order in X and solvent rate differ from the card's."""
     from plgafit.healing.annealing import AnnealedMaterial
-    from plgafit.healing.bands import CoupledUncertainty
+    from plgafit.healing.uncertainty import CoupledUncertainty
 
     model = CoupledUncertainty.from_card(annealed_card)
     rows = np.vstack([model.mean, model.draws(6, np.random.default_rng(3))])

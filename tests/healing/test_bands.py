@@ -16,7 +16,8 @@ import pytest
 
 from plgafit.constants import ZERO_CELSIUS
 from plgafit.errors import UsageError
-from plgafit.healing.bands import MaterialUncertainty, healing_time_bands
+from plgafit.healing.bands import healing_time_bands
+from plgafit.healing.uncertainty import MaterialUncertainty
 
 T_LAB = ZERO_CELSIUS + np.arange(40.0, 71.0, 5.0)
 

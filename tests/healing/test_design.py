@@ -19,9 +19,9 @@ import pytest
 from plgafit.constants import ZERO_CELSIUS
 from plgafit.errors import PlgafitWarning, UsageError
 from plgafit.healing import FlowLaw, TemperatureHistory
-from plgafit.healing.bands import MaterialUncertainty
 from plgafit.healing.design import design_process
 from plgafit.healing.population import PorePopulation, heal_population
+from plgafit.healing.uncertainty import MaterialUncertainty
 
 #: The paper's Fig. 9 pore (V0 = 91.6 µm³, a0/b0 = 2.5/7) with a 30 % spread in size.
 POP = PorePopulation.lognormal(2.5e-6, 1.3, aspect=2.5 / 7, H0=25e-6, n=2000, seed=None)

@@ -120,7 +120,7 @@ def test_cli_profiles_json_and_plot(tmp_path, capsys):
 
 
 def test_progress_bar_draws_on_a_terminal(monkeypatch):
-    from plgafit.cli import commands as cli
+    from plgafit.cli import healing_verbs as cli
 
     buf = io.StringIO()
     monkeypatch.setattr(cli.sys, "stderr", buf)

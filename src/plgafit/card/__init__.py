@@ -6,8 +6,10 @@ by the schema (SI, angles in degrees), and every fitted quantity is
 ``{"value": ..., "unit": ..., "stderr": ... or null}``. An error names the file and the JSON
 pointer of the offending value.
 
-This module is data only: it builds, validates, reads and writes cards. Evaluating the laws in a
-card (a Prony series at a temperature, μ(T)) is the job of the layers above it.
+This module is data only: it builds, validates, reads and writes cards. Every consumer reads a
+card's values through the typed view of :mod:`plgafit.card.reader` (:func:`read`), which lists
+every missing pointer at once. Evaluating the laws in a card (a Prony series at a temperature,
+μ(T)) is the job of the layers above it.
 """
 
 from __future__ import annotations
@@ -22,14 +24,15 @@ from pathlib import Path
 from typing import Any
 
 from plgafit.atomic import open_input, write_text_atomic
+from plgafit.card.reader import Card, read
 from plgafit.errors import CardError
 
 __all__ = [
     "SCHEMA_NAME",
     "SCHEMA_VERSION",
     "TEMPERATURE_RANGE",
+    "Card",
     "arrhenius_group",
-    "arrhenius_parameters",
     "card_text",
     "coverage_factor",
     "load_card",
@@ -37,6 +40,7 @@ __all__ = [
     "parse_card",
     "parse_strict_json",
     "quantity",
+    "read",
     "relate_inputs",
     "schema",
     "validate_card",
@@ -125,17 +129,6 @@ def arrhenius_group(*, Q: float, Q_stderr: float | None, T_ref: float, at_T_ref:
     if flags:
         group["flags"] = list(flags)
     return group
-
-
-def arrhenius_parameters(group: dict) -> tuple[float, float, float]:
-    """The centred law of a card's Arrhenius group: (signed Q [J/mol], ln at_T_ref, T_ref [K]).
-
-    The inverse of :func:`arrhenius_group`: y(T) = exp(ln y_ref + (sign Q/R)(1/T − 1/T_ref)),
-    which :func:`plgafit.models.arrhenius.ln_tau` evaluates from these three numbers. The
-    sign is −1 for a rate (``solvent.rate``), which falls as 1/T grows.
-    """
-    return (group.get("sign", 1) * group["Q"]["value"], math.log(group["at_T_ref"]["value"]),
-            group["T_ref"]["value"])
 
 
 def new_card(inputs: list[dict], *, material: dict | None = None) -> dict:

@@ -19,6 +19,7 @@ from plgafit.vocabulary import (
     DATUMS,
     EXPORT_FORMATS,
     FILE_FORMATS,
+    FIT_KINDS,
     HEALING_LEVELS,
     KIND_NAMES,
 )
@@ -51,13 +52,8 @@ class _Parser(argparse.ArgumentParser):
         return "; see plgafit COMMAND --help"
 
 
-#: The fit-* verbs and the kinds each fits.
-FIT_KINDS = {
-    "fit-relaxation": ("stress_relaxation",),
-    "fit-dma": ("dma_temperature_sweep", "dma_frequency_sweep"),
-    "fit-contact-angle": ("contact_angle",),
-    "fit-tga": ("tga_isothermal",),
-}
+#: The verbs of plgafit.cli.healing_verbs; the rest are in plgafit.cli.commands.
+_HEALING_VERBS = frozenset({"heal", "fit_healing", "design", "table"})
 
 
 def _cluster_options(p) -> None:
@@ -159,18 +155,8 @@ def _geometry_options(parser) -> None:
     geo.add_argument("--base", choices=BASES, default="free-slip")
 
 
-def build_parser(only: str | None = None) -> argparse.ArgumentParser:
-    """The argument parser (exposed for documentation and tests).
-
-    ``only`` names the one command whose arguments are built (every command is listed either
-    way); "" builds none (the top-level help); None builds them all.
-    """
-    p = _Parser(prog="plgafit", description="Characterize PLGA films from instrument files and "
-                "predict pore healing.")
-    p.add_argument("--version", action="version", version=f"plgafit {__version__}")
-    p.add_argument("-v", "--verbose", action="count", default=0,
-                   help="log progress (-v) or debugging detail (-vv) to stderr")
-    sub = p.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
+def _inspect_parser(sub, only: str | None) -> None:
+    """The options of ``inspect``: what each file holds."""
     sp = _command(sub, only, "inspect",
                   help="recognise instrument files and summarise them in SI")
     sp.add_argument("paths", nargs="+", metavar="PATH", help="files or folders")
@@ -178,6 +164,10 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     sp.add_argument("--kind", choices=sorted(KIND_NAMES), help="override the detected kind")
     sp.add_argument("--format", choices=FILE_FORMATS, help="override the detected format")
     sp.set_defaults(func="inspect")
+
+
+def _card_parser(sub, only: str | None) -> None:
+    """The options of ``card``: every fitter, the material card."""
     sc = _command(sub, only, "card", help="run every fitter and write the material card")
     sc.add_argument("paths", nargs="*", metavar="PATH", help="files or folders")
     sc.add_argument("-o", "--output", required=True, metavar="CARD",
@@ -201,6 +191,10 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
                     "0.5h@65C=films/annealed-30min (time in h or min, temperature in C or K; "
                     "repeatable)")
     sc.set_defaults(func="card")
+
+
+def _fit_parsers(sub, only: str | None) -> None:
+    """The options of the ``fit-*`` verbs: one kind of measurement each."""
     for verb, kinds in FIT_KINDS.items():
         what = " and ".join(k.replace("_", " ") for k in kinds)
         sf = _command(sub, only, verb, help=f"fit {what} files; prints a report, or a card "
@@ -216,6 +210,10 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
                             help="fit the first SECONDS of each hold (default 3600, the "
                             "paper's first hour) or 'all'")
         sf.set_defaults(func="fit")
+
+
+def _fit_healing_parser(sub, only: str | None) -> None:
+    """The options of ``fit-healing``: γ/μ0 and Q from observed healing times."""
     fh = _command(sub, only, "fit-healing",
                   help="fit gamma/mu0 (and Q) to observed healing times of one pore geometry")
     fh.add_argument("path", metavar="FILE",
@@ -231,9 +229,17 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
                     help="write the data, the fitted law and its band on an Arrhenius axis "
                     "(PNG)")
     fh.set_defaults(func="fit_healing")
+
+
+def _validate_parser(sub, only: str | None) -> None:
+    """The options of ``validate-card``."""
     sv = _command(sub, only, "validate-card", help="check a material card against its schema")
     sv.add_argument("card", metavar="CARD")
     sv.set_defaults(func="validate")
+
+
+def _report_parser(sub, only: str | None) -> None:
+    """The options of ``report``: the lab report of a card."""
     sr = _command(sub, only, "report", help="write the lab report of a card: one self-contained "
                   "HTML page (and its tables as CSV and Excel)")
     sr.add_argument("card", metavar="CARD")
@@ -247,6 +253,10 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     sr.add_argument("--seed", type=_seed, default=0, help="Monte Carlo seed of the bands (0)")
     _assume_option(sr)
     sr.set_defaults(func="report")
+
+
+def _export_parser(sub, only: str | None) -> None:
+    """The options of ``export-prony``: the Prony series for an FE code."""
     se = _command(sub, only, "export-prony", help="write the card's Prony series for an FE code")
     se.add_argument("card", metavar="CARD")
     se.add_argument("--format", required=True, choices=EXPORT_FORMATS)
@@ -260,6 +270,10 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
                     help="long-term modulus for FE codes that need one (the paper's small E_3); "
                     "its effect on the 85 %% healing time is measured and stated")
     se.set_defaults(func="export")
+
+
+def _heal_parser(sub, only: str | None) -> None:
+    """The options of ``heal``: the healing times of one pore."""
     sh = _command(sub, only, "heal", help="predict how fast a surface pore heals")
     mat = sh.add_argument_group(
         "material (every viscosity here is the shear viscosity mu, not the uniaxial eta_m of "
@@ -311,6 +325,10 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     sh.add_argument("--json", action="store_true", help="print JSON, one object per history")
     sh.add_argument("--plot", metavar="FILE", help="write the healing curves to FILE (PNG)")
     sh.set_defaults(func="heal")
+
+
+def _table_parser(sub, only: str | None) -> None:
+    """The options of ``table build``: master curves of the nonlinear level."""
     st = _command(sub, only, "table", help="build master curves of the nonlinear level for "
                   "the table level (plgafit table build)")
     st.add_argument("action", choices=("build",))
@@ -321,6 +339,10 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
                     help="the table to write (resumes from FILE.partial.jsonl when present)")
     _cluster_options(st)
     st.set_defaults(func="table")
+
+
+def _design_parser(sub, only: str | None) -> None:
+    """The options of ``design``: the hold that seals a pore population."""
     sd = _command(sub, only, "design", help="the hold temperature and time that seal a pore "
                   "population with a stated confidence")
     sd.add_argument("--card", required=True, metavar="CARD")
@@ -366,6 +388,10 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
                     help="write design.json, window.csv and window.png into DIR")
     sd.add_argument("--json", action="store_true", help="print the design as JSON")
     sd.set_defaults(func="design")
+
+
+def _synth_parser(sub, only: str | None) -> None:
+    """The options of ``synth``: a synthetic dataset."""
     ss = _command(sub, only, "synth", help="write a synthetic dataset of instrument files")
     ss.add_argument("outdir", help="folder to write into (created if missing)")
     ss.add_argument("--seed", type=_seed, default=None,
@@ -374,6 +400,31 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
                     help="keep every 0.01 s relaxation sample up to SECONDS, then about 200 per "
                     "decade (default: keep all, as the paper's RSA3 recorded them)")
     ss.set_defaults(func="synth")
+
+
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The argument parser (exposed for documentation and tests).
+
+    ``only`` names the one command whose arguments are built (every command is listed either
+    way); "" builds none (the top-level help); None builds them all.
+    """
+    p = _Parser(prog="plgafit", description="Characterize PLGA films from instrument files and "
+                "predict pore healing.")
+    p.add_argument("--version", action="version", version=f"plgafit {__version__}")
+    p.add_argument("-v", "--verbose", action="count", default=0,
+                   help="log progress (-v) or debugging detail (-vv) to stderr")
+    sub = p.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
+    _inspect_parser(sub, only)
+    _card_parser(sub, only)
+    _fit_parsers(sub, only)
+    _fit_healing_parser(sub, only)
+    _validate_parser(sub, only)
+    _report_parser(sub, only)
+    _export_parser(sub, only)
+    _heal_parser(sub, only)
+    _table_parser(sub, only)
+    _design_parser(sub, only)
+    _synth_parser(sub, only)
     return p
 
 
@@ -410,10 +461,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             parser.print_help(sys.stderr)
             return 2
         from plgafit.atomic import protect_inputs
-        from plgafit.cli import commands
+        if args.func in _HEALING_VERBS:
+            from plgafit.cli import healing_verbs as verbs
+        else:
+            from plgafit.cli import commands as verbs
 
         with protect_inputs(_inputs(args)):
-            return getattr(commands, f"cmd_{args.func}")(args)
+            return getattr(verbs, f"cmd_{args.func}")(args)
     except PlgafitError as exc:
         sys.stderr.write(f"plgafit: error: {' '.join(str(exc).split())}\n")
         return exc.exit_code

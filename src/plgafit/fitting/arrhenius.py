@@ -90,6 +90,169 @@ def _rows(mask: np.ndarray) -> str:
     return shown + (f", ... ({idx.size} in all)" if idx.size > 10 else "")
 
 
+def _checked_points(T, y, sigma_ln, where: str):
+    """Check the points; return T (K), y and sigma_ln as float arrays, and the temperature count.
+
+    A FitError refuses unequal or non-1-D shapes, non-finite input, T ≤ 0 K (BAD_INPUTS.md V5),
+    y ≤ 0, a single temperature (V10) or an invalid ``sigma_ln`` (V11, broadcast to T's shape).
+    """
+    T = np.asarray(T, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if T.ndim != 1 or y.shape != T.shape:
+        raise FitError(f"{where}: need T and y of equal 1-D shape; got {T.shape} and {y.shape}")
+    for label, arr in (("T", T), ("y", y)):
+        bad = ~np.isfinite(arr)
+        if bad.any():
+            raise FitError(f"{where}: {label} is not finite at points {_rows(bad)}")
+    if (T <= 0).any():
+        raise FitError(f"{where}: T must be > 0 K; found {T[T <= 0][:5].tolist()} K at points "
+                       f"{_rows(T <= 0)} (BAD_INPUTS.md V5: give absolute temperatures)")
+    if (y <= 0).any():
+        raise FitError(f"{where}: y must be > 0 to take its logarithm; found "
+                       f"{y[y <= 0][:5].tolist()} at points {_rows(y <= 0)}")
+    n_temps = int(np.unique(T).size)
+    if n_temps < 2:
+        raise FitError(f"{where}: a single temperature ({T[0]:g} K, {T.size} point(s)) cannot "
+                       "determine an activation energy; need >= 2 temperatures")
+    if sigma_ln is not None:
+        sigma_ln = np.broadcast_to(np.asarray(sigma_ln, dtype=float), T.shape).copy()
+        bad = ~(np.isfinite(sigma_ln) & (sigma_ln > 0))
+        if bad.any():
+            raise FitError(f"{where}: sigma_ln must be finite and > 0; found "
+                           f"{sigma_ln[bad][:5].tolist()} at points {_rows(bad)}")
+    return T, y, sigma_ln, n_temps
+
+
+def _reference_temperature(T: np.ndarray, T_ref, sigma_ln, where: str) -> tuple[float, str]:
+    """The centring temperature T_ref of the fit, and how it was chosen.
+
+    By default 1/T_ref is the mean of 1/T (weighted by 1/σ² when ``sigma_ln`` is given), which
+    makes corr(ln y_ref, Q) vanish. A given T_ref must be a positive finite number (else a
+    UsageError); one outside the data is logged.
+    """
+    if T_ref is None:
+        wts = np.ones_like(T) if sigma_ln is None else 1.0 / sigma_ln**2
+        T_ref = float(1.0 / (np.sum(wts / T) / np.sum(wts)))
+        ref_choice = "1/T_ref = mean of 1/T" + ("" if sigma_ln is None else " (weights 1/σ²)")
+    else:
+        T_ref = float(T_ref)
+        if not (math.isfinite(T_ref) and T_ref > 0):
+            raise UsageError(f"{where}: T_ref must be a positive number of kelvin, got {T_ref}")
+        ref_choice = "given"
+        if not T.min() <= T_ref <= T.max():
+            log.info("%s: T_ref = %g K lies outside the data (%g-%g K); the estimates will be "
+                     "correlated", where, T_ref, T.min(), T.max())
+    return T_ref, ref_choice
+
+
+def _correlation(fit) -> float:
+    """corr(ln y_ref, Q) of a linear fit, or NaN when it has no covariance."""
+    uc = fit.unscaled_covariance
+    # From the design alone ((XᵀWX)⁻¹ needs no s²), so it is defined for an exact fit too;
+    # clipped because rounding can push |corr| a hair past 1 far from the centre.
+    return (float(np.clip(uc[0, 1] / math.sqrt(uc[0, 0] * uc[1, 1]), -1.0, 1.0))
+            if fit.covariance is not None else math.nan)
+
+
+def _values_and_units(Q: float, ln_ref: float, T_ref: float, sign: float, correlation: float,
+                      unit: str) -> tuple[dict[str, float], dict[str, str]]:
+    """The reported values of the law, with the prefactor of paper Eq. 2 / Eq. 14, and units."""
+    ln_pref = float(ln_prefactor(sign * Q, ln_ref, T_ref))
+    values: dict[str, float] = {
+        "Q": Q,
+        "ln_at_T_ref": ln_ref,
+        "at_T_ref": _safe_exp(ln_ref),
+        "T_ref": T_ref,
+        "ln_prefactor": ln_pref,
+        "prefactor": _safe_exp(ln_pref),
+        "correlation": correlation,
+    }
+    units = {"Q": "J/mol", "ln_at_T_ref": "1", "at_T_ref": unit, "T_ref": "K",
+             "ln_prefactor": "1", "prefactor": unit, "correlation": "1"}
+    return values, units
+
+
+def _derived_functions(values: dict[str, float], sign: float, T_ref: float, where: str,
+                       messages: list[str]) -> dict[str, Any]:
+    """The derived parameters as functions of the correlated fitted variables.
+
+    ``at_T_ref`` and ``prefactor`` are left out when their exp() is outside the float range;
+    that is logged and appended to ``messages``.
+    """
+    derived: dict[str, Any] = {
+        "ln_prefactor": functools.partial(_derived_ln_prefactor, sign=sign, T_ref=T_ref)}
+    for key, fn, ln_value in (
+            ("at_T_ref", _derived_at_ref, values["ln_at_T_ref"]),
+            ("prefactor", functools.partial(_derived_prefactor, sign=sign, T_ref=T_ref),
+             values["ln_prefactor"])):
+        if _exp_in_range(ln_value):
+            derived[key] = fn
+        else:
+            text = (f"{where}: {key} = exp({ln_value:.6g}) is outside the float range; use "
+                    f"ln_{key}")
+            log.warning(text)
+            messages.append(text)
+    return derived
+
+
+def _standard_errors(values: dict[str, float], fit, derived: dict[str, Any]
+                     ) -> dict[str, float | None]:
+    """Standard errors of the values: None without a covariance, 0 for the exact T_ref.
+
+    Those of the derived values are propagated through the covariance of (ln y_ref, Q).
+    """
+    stderr: dict[str, float | None] = dict.fromkeys(values)
+    stderr["T_ref"] = 0.0
+    if fit.covariance is not None:
+        stderr["ln_at_T_ref"], stderr["Q"] = (float(s) for s in fit.stderr)
+        base = correlated(values, fit.covariance, NAMES)
+        for key, fn in derived.items():
+            stderr[key] = float(fn(base).std_dev)
+    return stderr
+
+
+def _statistics(fit, ndata: int, n_temps: int) -> dict[str, Any]:
+    """The goodness-of-fit statistics of a linear Arrhenius fit in ln y."""
+    dof = fit.dof
+    if fit.exact_fit:
+        residual_sd = 0.0
+    elif dof > 0:
+        residual_sd = math.sqrt(float(np.sum(fit.residuals**2)) / dof)
+    else:
+        residual_sd = math.nan
+    return {
+        "ndata": ndata,
+        "nfree": int(dof),
+        "n_temperatures": n_temps,
+        "chisqr": fit.rss,
+        "redchi": fit.rss / dof if dof > 0 else math.nan,
+        "residual_sd": residual_sd,
+        "condition_number": fit.condition_number,
+        "rank": fit.rank,
+        "weighted": fit.weighted,
+    }
+
+
+def _details(*, kind: str, sign: float, name: str, unit: str, T: np.ndarray, y: np.ndarray,
+             ln_y: np.ndarray, sigma_ln, fit, ref_choice: str, correlation: float,
+             messages: list[str]) -> dict[str, Any]:
+    """The ``details`` of the result: the convention, the points and their residuals."""
+    return {
+        "kind": kind,
+        "sign": sign,
+        "name": name,
+        "unit": unit,
+        "T_range": [float(T.min()), float(T.max())],
+        "T_ref_choice": ref_choice,
+        "correlation": correlation,
+        "method": "centred linear least squares, Householder QR of the column-scaled design",
+        "points": {"T": T.tolist(), "y": y.tolist(), "ln_y": ln_y.tolist(),
+                   "residual_ln_y": fit.residuals.tolist(),
+                   **({} if sigma_ln is None else {"sigma_ln": sigma_ln.tolist()})},
+        "warnings": messages,
+    }
+
+
 def fit_arrhenius(T, y, *, sigma_ln=None, T_ref: float | None = None, kind: str = "time",
                   name: str = "tau", unit: str | None = None) -> FitResult:
     """Fit an Arrhenius law to values at several temperatures, centred at T_ref.
@@ -171,31 +334,7 @@ def fit_arrhenius(T, y, *, sigma_ln=None, T_ref: float | None = None, kind: str 
     sign = _SIGN[kind]
     unit = _DEFAULT_UNIT[kind] if unit is None else str(unit)
     where = f"fit_arrhenius({name})"
-
-    T = np.asarray(T, dtype=float)
-    y = np.asarray(y, dtype=float)
-    if T.ndim != 1 or y.shape != T.shape:
-        raise FitError(f"{where}: need T and y of equal 1-D shape; got {T.shape} and {y.shape}")
-    for label, arr in (("T", T), ("y", y)):
-        bad = ~np.isfinite(arr)
-        if bad.any():
-            raise FitError(f"{where}: {label} is not finite at points {_rows(bad)}")
-    if (T <= 0).any():
-        raise FitError(f"{where}: T must be > 0 K; found {T[T <= 0][:5].tolist()} K at points "
-                       f"{_rows(T <= 0)} (BAD_INPUTS.md V5: give absolute temperatures)")
-    if (y <= 0).any():
-        raise FitError(f"{where}: y must be > 0 to take its logarithm; found "
-                       f"{y[y <= 0][:5].tolist()} at points {_rows(y <= 0)}")
-    n_temps = int(np.unique(T).size)
-    if n_temps < 2:
-        raise FitError(f"{where}: a single temperature ({T[0]:g} K, {T.size} point(s)) cannot "
-                       "determine an activation energy; need >= 2 temperatures")
-    if sigma_ln is not None:
-        sigma_ln = np.broadcast_to(np.asarray(sigma_ln, dtype=float), T.shape).copy()
-        bad = ~(np.isfinite(sigma_ln) & (sigma_ln > 0))
-        if bad.any():
-            raise FitError(f"{where}: sigma_ln must be finite and > 0; found "
-                           f"{sigma_ln[bad][:5].tolist()} at points {_rows(bad)}")
+    T, y, sigma_ln, n_temps = _checked_points(T, y, sigma_ln, where)
 
     messages: list[str] = []
     suspect = bool((T < _CELSIUS_SUSPECT_K).all())
@@ -210,18 +349,7 @@ def fit_arrhenius(T, y, *, sigma_ln=None, T_ref: float | None = None, kind: str 
         raise FitError(f"{where}: model not identifiable: all y are identical ({y[0]:g}), "
                        "zero variance; there is no temperature dependence to fit (V9)")
 
-    if T_ref is None:
-        wts = np.ones_like(T) if sigma_ln is None else 1.0 / sigma_ln**2
-        T_ref = float(1.0 / (np.sum(wts / T) / np.sum(wts)))
-        ref_choice = "1/T_ref = mean of 1/T" + ("" if sigma_ln is None else " (weights 1/σ²)")
-    else:
-        T_ref = float(T_ref)
-        if not (math.isfinite(T_ref) and T_ref > 0):
-            raise UsageError(f"{where}: T_ref must be a positive number of kelvin, got {T_ref}")
-        ref_choice = "given"
-        if not T.min() <= T_ref <= T.max():
-            log.info("%s: T_ref = %g K lies outside the data (%g-%g K); the estimates will be "
-                     "correlated", where, T_ref, T.min(), T.max())
+    T_ref, ref_choice = _reference_temperature(T, T_ref, sigma_ln, where)
 
     # Column 2 is d ln y / dQ, so the second coefficient is Q itself in J/mol; lstsq's column
     # scaling removes the 1e-5 magnitude of (1/T − 1/T_ref)/R.
@@ -244,80 +372,17 @@ def fit_arrhenius(T, y, *, sigma_ln=None, T_ref: float | None = None, kind: str 
         warnings.warn(PlgafitWarning(text), stacklevel=2)
         messages.append(text)
 
-    uc = fit.unscaled_covariance
-    # From the design alone ((XᵀWX)⁻¹ needs no s²), so it is defined for an exact fit too;
-    # clipped because rounding can push |corr| a hair past 1 far from the centre.
-    correlation = (float(np.clip(uc[0, 1] / math.sqrt(uc[0, 0] * uc[1, 1]), -1.0, 1.0))
-                   if covariance is not None else math.nan)
+    correlation = _correlation(fit)
+    values, units = _values_and_units(Q, ln_ref, T_ref, sign, correlation, unit)
+    derived = _derived_functions(values, sign, T_ref, where, messages)
+    stderr = _standard_errors(values, fit, derived)
+    if covariance is not None and stderr["Q"] > abs(Q):
+        flags.append("parameter not significant")
 
-    ln_pref = float(ln_prefactor(sign * Q, ln_ref, T_ref))
-    values: dict[str, float] = {
-        "Q": Q,
-        "ln_at_T_ref": ln_ref,
-        "at_T_ref": _safe_exp(ln_ref),
-        "T_ref": T_ref,
-        "ln_prefactor": ln_pref,
-        "prefactor": _safe_exp(ln_pref),
-        "correlation": correlation,
-    }
-    units = {"Q": "J/mol", "ln_at_T_ref": "1", "at_T_ref": unit, "T_ref": "K",
-             "ln_prefactor": "1", "prefactor": unit, "correlation": "1"}
-    derived: dict[str, Any] = {
-        "ln_prefactor": functools.partial(_derived_ln_prefactor, sign=sign, T_ref=T_ref)}
-    for key, fn, ln_value in (
-            ("at_T_ref", _derived_at_ref, ln_ref),
-            ("prefactor", functools.partial(_derived_prefactor, sign=sign, T_ref=T_ref),
-             ln_pref)):
-        if _exp_in_range(ln_value):
-            derived[key] = fn
-        else:
-            text = (f"{where}: {key} = exp({ln_value:.6g}) is outside the float range; use "
-                    f"ln_{key}")
-            log.warning(text)
-            messages.append(text)
-
-    stderr: dict[str, float | None] = dict.fromkeys(values)
-    stderr["T_ref"] = 0.0
-    if covariance is not None:
-        stderr["ln_at_T_ref"], stderr["Q"] = (float(s) for s in fit.stderr)
-        base = correlated(values, covariance, NAMES)
-        for key, fn in derived.items():
-            stderr[key] = float(fn(base).std_dev)
-        if stderr["Q"] > abs(Q):
-            flags.append("parameter not significant")
-
-    dof = fit.dof
-    if fit.exact_fit:
-        residual_sd = 0.0
-    elif dof > 0:
-        residual_sd = math.sqrt(float(np.sum(fit.residuals**2)) / dof)
-    else:
-        residual_sd = math.nan
-    statistics = {
-        "ndata": int(T.size),
-        "nfree": int(dof),
-        "n_temperatures": n_temps,
-        "chisqr": fit.rss,
-        "redchi": fit.rss / dof if dof > 0 else math.nan,
-        "residual_sd": residual_sd,
-        "condition_number": fit.condition_number,
-        "rank": fit.rank,
-        "weighted": fit.weighted,
-    }
-    details = {
-        "kind": kind,
-        "sign": sign,
-        "name": name,
-        "unit": unit,
-        "T_range": [float(T.min()), float(T.max())],
-        "T_ref_choice": ref_choice,
-        "correlation": correlation,
-        "method": "centred linear least squares, Householder QR of the column-scaled design",
-        "points": {"T": T.tolist(), "y": y.tolist(), "ln_y": ln_y.tolist(),
-                   "residual_ln_y": fit.residuals.tolist(),
-                   **({} if sigma_ln is None else {"sigma_ln": sigma_ln.tolist()})},
-        "warnings": messages,
-    }
+    statistics = _statistics(fit, int(T.size), n_temps)
+    details = _details(kind=kind, sign=sign, name=name, unit=unit, T=T, y=y, ln_y=ln_y,
+                       sigma_ln=sigma_ln, fit=fit, ref_choice=ref_choice,
+                       correlation=correlation, messages=messages)
     log.info("%s: Q = %.6g J/mol, ln %s(T_ref = %.6g K) = %.6g, %d points, %d temperatures, "
              "flags %s", where, Q, name, T_ref, ln_ref, T.size, n_temps, flags)
     return FitResult(

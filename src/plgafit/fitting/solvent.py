@@ -24,11 +24,9 @@ rank test) and that is the covariance in the :class:`FitResult`.
 
 Trust
 -----
-A solver's "success" is not trusted: NIST BoxBOD from start 1 with Levenberg-Marquardt stops
-with b2 ≈ 88-111 (depending on the Jacobian used), RSS 8.4 × the minimum and a singular
-Jacobian, and reports success. :func:`trust_check`
-judges any solver's end point from its Jacobian alone; a result it refuses has
-``success=False`` and a ``"not trustworthy: ..."`` flag, and the fitter emits a
+A solver's "success" is not trusted: :func:`plgafit.fitting.trust.trust_check` judges the end
+point from its Jacobian alone; a result it refuses has ``success=False`` and a
+``"not trustworthy: ..."`` flag, and the fitter emits a
 :class:`~plgafit.errors.ConvergenceWarning`.
 """
 
@@ -38,16 +36,16 @@ import logging
 import math
 import warnings
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from plgafit.errors import ConvergenceWarning, FitError
 from plgafit.fitting._result import FitResult, curve, json_safe
+from plgafit.fitting.trust import TrustCheck, covariance, trust_check
 from plgafit.models.solvent import solvent_loss, solvent_loss_jacobian
 
-__all__ = ["PARAMETERS", "TrustCheck", "fit_solvent_escape", "guess_start", "trust_check"]
+__all__ = ["PARAMETERS", "fit_solvent_escape", "guess_start"]
 
 logger = logging.getLogger(__name__)
 
@@ -56,9 +54,6 @@ PARAMETERS = ("C1", "A")
 _UNITS = {"C1": "1", "A": "1/s", "offset": "1", "time_constant": "s"}
 
 _EPS = float(np.finfo(float).eps)
-#: Singular-value cut-off of the trust check: beyond a condition number 1/sqrt(eps) ≈ 7e7,
-#: JᵀJ is singular in double precision (κ² > 1/eps) and the covariance has no correct digit.
-RCOND = math.sqrt(_EPS)
 #: Solver tolerances: near machine precision, so that the minimum (and the certified NIST
 #: values) are reached to the last digits the data allow; trf accepts tolerances ≥ eps.
 _TOL = 1e-15
@@ -70,145 +65,6 @@ _A_START_MAX = 1e150
 #: Evaluation budget per parameter (+1): a sound fit of Eq. 14 needs 10-30 evaluations
 #: (NIST BoxBOD from start 1: 27); a fit that drifts (A → 0 with C1 → ∞) stops after 600.
 _NFEV_PER_PARAMETER = 200
-
-
-@dataclass(frozen=True)
-class TrustCheck:
-    """The verdict of :func:`trust_check` on one solver end point.
-
-    Attributes
-    ----------
-    flags : tuple of str
-        Keys of :data:`plgafit.fitting.FLAGS` that apply.
-    reasons : tuple of str
-        One sentence per flag, in words.
-    condition_number : float
-        Condition number of the Jacobian with each column scaled by |parameter| (inf when
-        singular, NaN when not finite).
-    rank : int
-        Numerical rank of that scaled Jacobian at the cut-off ``rcond``.
-    no_effect : tuple of str
-        Parameters whose column is negligible: changing them changes nothing.
-    """
-
-    flags: tuple[str, ...]
-    reasons: tuple[str, ...]
-    condition_number: float
-    rank: int
-    no_effect: tuple[str, ...]
-
-    @property
-    def trustworthy(self) -> bool:
-        """False when any flag starts with ``"not trustworthy"``."""
-        return not any(f.startswith("not trustworthy") for f in self.flags)
-
-
-def _as_named(params, names) -> dict[str, float]:
-    if isinstance(params, Mapping):
-        if hasattr(params, "valuesdict"):  # lmfit.Parameters
-            params = params.valuesdict()
-        keys = list(params) if names is None else list(names)
-        return {k: float(params[k]) for k in keys}
-    vals = [float(v) for v in np.ravel(params)]
-    keys = [f"p{i}" for i in range(len(vals))] if names is None else list(names)
-    if len(keys) != len(vals):
-        raise ValueError(f"{len(vals)} parameter values for {len(keys)} names")
-    return dict(zip(keys, vals, strict=True))
-
-
-def trust_check(
-    jacobian,
-    params,
-    *,
-    residual=None,
-    start=None,
-    converged: bool = True,
-    names: Sequence[str] | None = None,
-    typical: Mapping[str, float] | None = None,
-    rcond: float = RCOND,
-) -> TrustCheck:
-    """Judge a least-squares end point from its Jacobian, whichever solver produced it.
-
-    Parameters
-    ----------
-    jacobian : array_like, shape (n, p)
-        Jacobian of the residuals (or of the model: the same up to sign and weights) at the
-        end point, analytic where possible.
-    params : mapping or sequence of float
-        The end-point values (a dict, :class:`lmfit.Parameters`, or values in column order).
-    residual : array_like, optional
-        Residuals at the end point; a NaN or inf refuses the result.
-    start : mapping or sequence of float, optional
-        Start values; a parameter still exactly at its start is flagged ``"at start"``.
-    converged : bool, optional
-        The solver's own verdict on its tolerances (False refuses the result). Note that
-        scipy's ``lm`` reports convergence for the BoxBOD trap; this flag cannot catch that,
-        the Jacobian test does.
-    names : sequence of str, optional
-        Parameter names in column order (default the keys of ``params``, or p0, p1, ...).
-    typical : mapping, optional
-        A typical magnitude for parameters whose value may legitimately be near 0 (an additive
-        offset: the data scale), used instead of |value| to scale their column.
-    rcond : float, optional
-        Relative singular-value cut-off (default sqrt(eps)).
-
-    Returns
-    -------
-    TrustCheck
-
-    Notes
-    -----
-    Column j of J is scaled by |p_j| (by 1 where p_j = 0), so that it is the change of the
-    model when p_j changes by its own size: a dimensionless, unit-free sensitivity. The end
-    point is refused as ``"not trustworthy: singular jacobian"`` when the smallest singular
-    value of the scaled J is ≤ ``rcond`` × the largest (a parameter without effect, such as A
-    when exp(−A t) has underflowed or b2 ≈ 88 in BoxBOD, or two parameters that only act in
-    one combination, such as C1 and A when A t ≪ 1 throughout). Beyond that cut-off JᵀJ is
-    singular in double precision and no covariance can be computed (BAD_INPUTS.md N2).
-    """
-    p = _as_named(params, names)
-    keys = tuple(p)
-    flags: list[str] = []
-    reasons: list[str] = []
-    J = np.asarray(jacobian, dtype=float)
-    if J.ndim != 2 or J.shape[1] != len(keys):
-        raise ValueError(f"jacobian of shape {J.shape} for {len(keys)} parameters")
-    values = np.array([p[k] for k in keys])
-    finite = bool(np.all(np.isfinite(J)) and np.all(np.isfinite(values)))
-    if residual is not None:
-        finite = finite and bool(np.all(np.isfinite(np.asarray(residual, dtype=float))))
-    if not finite:
-        flags.append("not trustworthy: non-finite residual")
-        reasons.append("the residual, the Jacobian or a parameter is NaN or inf at the result")
-        return TrustCheck(tuple(flags), tuple(reasons), float("nan"), 0, ())
-    scale = np.where(values != 0.0, np.abs(values), 1.0)
-    for i, k in enumerate(keys):
-        if typical is not None and k in typical:
-            scale[i] = abs(float(typical[k])) or 1.0
-    Js = J * scale
-    col = np.linalg.norm(Js, axis=0)
-    s = np.linalg.svd(Js, compute_uv=False) if Js.size else np.zeros(0)
-    smax = float(s[0]) if s.size else 0.0
-    rank = int(np.sum(s > rcond * smax)) if smax > 0.0 else 0
-    cond = float(smax / s[-1]) if s.size and s[-1] > 0.0 else float("inf")
-    no_effect = tuple(k for k, c in zip(keys, col, strict=True) if not c > rcond * col.max())
-    if rank < len(keys):
-        flags.append("not trustworthy: singular jacobian")
-        what = (f"{', '.join(no_effect)} {'has' if len(no_effect) == 1 else 'have'} no effect "
-                f"on the model" if no_effect else
-                "the parameters act only in combination (not separable)")
-        reasons.append(f"rank {rank} of {len(keys)} at the result (condition number "
-                       f"{cond:.3g}): {what}")
-    if not converged:
-        flags.append("not trustworthy: not converged")
-        reasons.append("the solver stopped without meeting its tolerances")
-    if start is not None:
-        p0 = _as_named(start, keys)
-        same = [k for k in keys if p[k] == p0[k]]
-        if same:
-            flags.append("at start")
-            reasons.append(f"{', '.join(same)} ended exactly at the start value")
-    return TrustCheck(tuple(flags), tuple(reasons), cond, rank, no_effect)
 
 
 def _check_sigma(sigma, n: int, name: str) -> np.ndarray | None:
@@ -313,17 +169,220 @@ def _start_dict(start, names: tuple[str, ...]) -> dict[str, float]:
     return out
 
 
-def _covariance(J: np.ndarray, scale: float) -> np.ndarray | None:
-    """scale · (JᵀJ)⁻¹ by SVD of the column-normalized J; None if singular."""
-    norms = np.linalg.norm(J, axis=0)
-    if not np.all(norms > 0.0):
-        return None
-    _, s, vt = np.linalg.svd(J / norms, full_matrices=False)
-    if s[-1] <= RCOND * s[0]:
-        return None
-    v = vt.T / s
-    cov = (v @ v.T) / np.outer(norms, norms) * scale
-    return 0.5 * (cov + cov.T)
+def _checked_series(t, loss, sigma, label: str):
+    """Validate the hold's times, losses and sigma and return them as float arrays.
+
+    Raises
+    ------
+    FitError
+        Arrays of unequal length or not 1-D, non-finite values, negative times, or an invalid
+        sigma (BAD_INPUTS.md V11).
+    """
+    t = np.asarray(t, dtype=float)
+    y = np.asarray(loss, dtype=float)
+    if t.ndim != 1 or y.shape != t.shape:
+        raise FitError(f"{label}: t and loss must be 1-D arrays of equal length; got shapes "
+                       f"{t.shape} and {y.shape}")
+    for arr, what in ((t, "time"), (y, "loss")):
+        bad = ~np.isfinite(arr)
+        if bad.any():
+            raise FitError(f"{label}: {int(bad.sum())} non-finite {what} value(s), first at "
+                           f"index {int(np.argmax(bad))}; drop those rows before fitting")
+    if np.any(t < 0):
+        i = int(np.argmax(t < 0))
+        raise FitError(f"{label}: negative time {float(t[i])!r} at index {i}; expected time "
+                       f"since the start of the hold (≥ 0)")
+    return t, y, _check_sigma(sigma, t.size, label)
+
+
+def _window_mask(t: np.ndarray, window, label: str) -> tuple[float | None, np.ndarray]:
+    """The checked window (s, or None) and the mask of the points ``t ≤ window`` it keeps."""
+    if window is not None:
+        window = float(window)
+        if not (math.isfinite(window) and window > 0):
+            raise FitError(f"{label}: window must be a positive number of seconds or None; "
+                           f"got {window!r}")
+        keep = t <= window
+    else:
+        keep = np.ones(t.size, dtype=bool)
+    return window, keep
+
+
+def _check_identifiable(tw: np.ndarray, yw: np.ndarray, npar: int, window, label: str) -> None:
+    """Refuse windowed data that cannot determine the parameters of Eq. 14.
+
+    Raises
+    ------
+    FitError
+        Fewer than ``npar + 1`` points (dof ≥ 1, BAD_INPUTS.md F1), a constant loss or
+        identical times ("model not identifiable", V9).
+    """
+    n = tw.size
+    if n < npar + 1:
+        where = f" within the window t ≤ {window:g} s" if window is not None else ""
+        raise FitError(f"{label}: need ≥ {npar + 1} points for a {npar}-parameter fit "
+                       f"(dof ≥ 1); got {n}{where}")
+    if np.ptp(yw) <= 4 * _EPS * float(np.max(np.abs(yw))):
+        raise FitError(f"{label}: model not identifiable: the loss is constant "
+                       f"({float(yw[0]):.6g} at all {n} points), so C1 and A have no effect")
+    if np.ptp(tw) == 0.0:
+        raise FitError(f"{label}: model not identifiable: all {n} times are identical "
+                       f"({float(tw[0]):.6g} s)")
+
+
+def _start_values(start, names: tuple[str, ...], tw: np.ndarray, yw: np.ndarray,
+                  offset: bool) -> tuple[dict[str, float], str]:
+    """The start values (the user's, or :func:`guess_start`'s) and how they were chosen."""
+    start_method = "user" if start is not None else "automatic"
+    if start is not None:
+        p0 = _start_dict(start, names)
+    else:
+        p0 = guess_start(tw, yw)
+        if offset:
+            p0["offset"] = 0.0
+    return p0, start_method
+
+
+def _objective(w: np.ndarray | None, offset: bool):
+    """The weighted residual of Eq. 14 and its analytic Jacobian, as lmfit callables."""
+
+    def residual(pars, tt, yy):
+        r = solvent_loss(tt, pars["C1"].value, pars["A"].value) - yy
+        if offset:
+            r = r + pars["offset"].value
+        return r if w is None else r * w
+
+    def jacobian(pars, tt, yy):
+        J = solvent_loss_jacobian(tt, pars["C1"].value, pars["A"].value)
+        if offset:
+            J = np.column_stack([J, np.ones(tt.size)])
+        return J if w is None else J * w[:, None]
+
+    return residual, jacobian
+
+
+def _minimize(residual, jacobian, p0: dict[str, float], tw: np.ndarray, yw: np.ndarray,
+              offset: bool, npar: int):
+    """Run lmfit ``least_squares`` (scipy ``trf``, ``x_scale='jac'``) with A ≥ 0.
+
+    Returns
+    -------
+    out : lmfit.minimizer.MinimizerResult
+    solver : dict
+        The solver settings, for ``details``.
+    """
+    import lmfit
+
+    params = lmfit.Parameters()
+    params.add("C1", value=p0["C1"])
+    params.add("A", value=p0["A"], min=0.0)
+    if offset:
+        params.add("offset", value=p0["offset"])
+    solver = {"method": "least_squares", "algorithm": "trf", "x_scale": "jac",
+              "jacobian": "analytic", "ftol": _TOL, "xtol": _TOL, "gtol": _TOL}
+    mini = lmfit.Minimizer(residual, params, fcn_args=(tw, yw), nan_policy="propagate")
+    max_nfev = _NFEV_PER_PARAMETER * (npar + 1)
+    solver["max_nfev"] = max_nfev
+    with np.errstate(all="ignore"):
+        out = mini.minimize(method="least_squares", jac=jacobian, x_scale="jac",
+                            ftol=_TOL, xtol=_TOL, gtol=_TOL, max_nfev=max_nfev)
+    return out, solver
+
+
+def _covariance_and_stderr(J: np.ndarray, scale: float, check: TrustCheck, vals: dict[str, float],
+                           names: tuple[str, ...], flags: list[str], reasons: list[str]):
+    """The covariance and stderr of the fitted parameters, None where undefined.
+
+    The covariance is scale · (JᵀJ)⁻¹ of a trustworthy result; flags ``"covariance
+    undefined"`` and ``"at bound"`` (A = 0) are appended to ``flags`` with their reasons.
+    """
+    cov = covariance(J, scale) if check.trustworthy else None
+    if cov is not None and not np.all(np.isfinite(cov)):
+        cov = None
+    if cov is None:
+        flags.append("covariance undefined")
+        reasons.append("no covariance: the Jacobian is singular or the result is refused")
+        stderr: dict[str, float | None] = {k: None for k in names}
+    else:
+        stderr = {k: float(math.sqrt(cov[i, i])) for i, k in enumerate(names)}
+    if vals["A"] == 0.0:
+        flags.append("at bound")
+        reasons.append("A ended at its bound 0: the data show no escape")
+        stderr["A"] = None
+    return cov, stderr
+
+
+def _quality_flags(*, rss: float, yw: np.ndarray, w: np.ndarray | None, cov, stderr,
+                   vals: dict[str, float], t: np.ndarray, window, flags: list[str],
+                   reasons: list[str]) -> None:
+    """Append the flags ``"exact fit"``, ``"parameter not significant"`` and ``"window edge"``.
+
+    Each flag that applies goes to ``flags``, its reason in words to ``reasons``.
+    """
+    yscale = float(np.sqrt(np.mean((yw if w is None else yw * w) ** 2)))
+    exact = math.isfinite(rss) and math.sqrt(rss / yw.size) <= _EXACT * yscale
+    if exact:
+        flags.append("exact fit")
+        reasons.append("residuals are zero to rounding")
+    elif cov is not None:
+        weak = [k for k in PARAMETERS if stderr[k] is not None and stderr[k] > abs(vals[k])]
+        if weak:
+            flags.append("parameter not significant")
+            reasons.append(f"stderr > |value| for {', '.join(weak)}")
+    t_end = float(np.max(t))
+    if window is not None and t_end < window:
+        flags.append("window edge")
+        reasons.append(f"the data end at {t_end:g} s, before the {window:g} s window")
+
+
+def _statistics(out, *, n: int, npar: int, rss: float, redchi: float, status: int,
+                check: TrustCheck) -> dict[str, Any]:
+    """The goodness-of-fit and solver statistics of the result."""
+    return {
+        "ndata": n,
+        "nvarys": npar,
+        "nfree": n - npar,
+        "chisqr": rss,
+        "redchi": redchi,
+        "residual_sd": math.sqrt(redchi) if math.isfinite(redchi) else float("nan"),
+        "nfev": int(getattr(out, "nfev", 0)),
+        "njev": int(getattr(out, "njev", 0) or 0),
+        "status": status,
+        "optimality": float(getattr(out, "optimality", float("nan"))),
+        "condition_number": check.condition_number,
+        "rank": check.rank,
+    }
+
+
+def _details(*, name, window, tw: np.ndarray, yw: np.ndarray, n_all: int,
+             w: np.ndarray | None, absolute_sigma: bool, p0: dict[str, float],
+             start_method: str, solver: dict[str, Any], reasons: list[str], check: TrustCheck,
+             vals: dict[str, float]) -> dict[str, Any]:
+    """The ``details`` of the result: the window, weighting, start, solver and fitted curve."""
+    import lmfit
+    import scipy
+
+    n = tw.size
+    return {
+        "name": name,
+        "window_s": window,
+        "t_range_s": [float(tw.min()), float(tw.max())],
+        "rows_total": n_all,
+        "rows_used": n,
+        "rows_outside_window": int(n_all - n),
+        "weights": "none" if w is None else ("absolute sigma" if absolute_sigma
+                                             else "relative sigma"),
+        "covariance_scaling": "none (absolute sigma)" if absolute_sigma and w is not None
+        else "RSS/dof",
+        "start": p0,
+        "start_method": start_method,
+        "solver": solver,
+        "reasons": reasons,
+        "no_effect": list(check.no_effect),
+        "versions": {"lmfit": lmfit.__version__, "scipy": scipy.__version__,
+                     "numpy": np.__version__},
+        "curve": curve(tw, yw, solvent_loss(tw, vals["C1"], vals["A"]) + vals.get("offset", 0.0)),
+    }
 
 
 def fit_solvent_escape(
@@ -400,84 +459,21 @@ def fit_solvent_escape(
     ----------
     Paper Eq. 14; PHYSICS.md §2; NIST StRD Misra1a and BoxBOD (same model).
     """
-    import lmfit
-    import scipy
-
     label = name or "solvent escape data"
-    t = np.asarray(t, dtype=float)
-    y = np.asarray(loss, dtype=float)
-    if t.ndim != 1 or y.shape != t.shape:
-        raise FitError(f"{label}: t and loss must be 1-D arrays of equal length; got shapes "
-                       f"{t.shape} and {y.shape}")
-    for arr, what in ((t, "time"), (y, "loss")):
-        bad = ~np.isfinite(arr)
-        if bad.any():
-            raise FitError(f"{label}: {int(bad.sum())} non-finite {what} value(s), first at "
-                           f"index {int(np.argmax(bad))}; drop those rows before fitting")
-    if np.any(t < 0):
-        i = int(np.argmax(t < 0))
-        raise FitError(f"{label}: negative time {float(t[i])!r} at index {i}; expected time "
-                       f"since the start of the hold (≥ 0)")
+    t, y, s_all = _checked_series(t, loss, sigma, label)
     n_all = t.size
-    s_all = _check_sigma(sigma, n_all, label)
-    if window is not None:
-        window = float(window)
-        if not (math.isfinite(window) and window > 0):
-            raise FitError(f"{label}: window must be a positive number of seconds or None; "
-                           f"got {window!r}")
-        keep = t <= window
-    else:
-        keep = np.ones(n_all, dtype=bool)
+    window, keep = _window_mask(t, window, label)
     tw, yw = t[keep], y[keep]
     sw = None if s_all is None else s_all[keep]
     n = tw.size
     names = (*PARAMETERS, "offset") if offset else PARAMETERS
     npar = len(names)
-    if n < npar + 1:
-        where = f" within the window t ≤ {window:g} s" if window is not None else ""
-        raise FitError(f"{label}: need ≥ {npar + 1} points for a {npar}-parameter fit "
-                       f"(dof ≥ 1); got {n}{where}")
-    if np.ptp(yw) <= 4 * _EPS * float(np.max(np.abs(yw))):
-        raise FitError(f"{label}: model not identifiable: the loss is constant "
-                       f"({float(yw[0]):.6g} at all {n} points), so C1 and A have no effect")
-    if np.ptp(tw) == 0.0:
-        raise FitError(f"{label}: model not identifiable: all {n} times are identical "
-                       f"({float(tw[0]):.6g} s)")
+    _check_identifiable(tw, yw, npar, window, label)
 
-    start_method = "user" if start is not None else "automatic"
-    if start is not None:
-        p0 = _start_dict(start, names)
-    else:
-        p0 = guess_start(tw, yw)
-        if offset:
-            p0["offset"] = 0.0
+    p0, start_method = _start_values(start, names, tw, yw, offset)
     w = None if sw is None else 1.0 / sw
-
-    def residual(pars, tt, yy):
-        r = solvent_loss(tt, pars["C1"].value, pars["A"].value) - yy
-        if offset:
-            r = r + pars["offset"].value
-        return r if w is None else r * w
-
-    def jacobian(pars, tt, yy):
-        J = solvent_loss_jacobian(tt, pars["C1"].value, pars["A"].value)
-        if offset:
-            J = np.column_stack([J, np.ones(tt.size)])
-        return J if w is None else J * w[:, None]
-
-    params = lmfit.Parameters()
-    params.add("C1", value=p0["C1"])
-    params.add("A", value=p0["A"], min=0.0)
-    if offset:
-        params.add("offset", value=p0["offset"])
-    solver = {"method": "least_squares", "algorithm": "trf", "x_scale": "jac",
-              "jacobian": "analytic", "ftol": _TOL, "xtol": _TOL, "gtol": _TOL}
-    mini = lmfit.Minimizer(residual, params, fcn_args=(tw, yw), nan_policy="propagate")
-    max_nfev = _NFEV_PER_PARAMETER * (npar + 1)
-    solver["max_nfev"] = max_nfev
-    with np.errstate(all="ignore"):
-        out = mini.minimize(method="least_squares", jac=jacobian, x_scale="jac",
-                            ftol=_TOL, xtol=_TOL, gtol=_TOL, max_nfev=max_nfev)
+    residual, jacobian = _objective(w, offset)
+    out, solver = _minimize(residual, jacobian, p0, tw, yw, offset, npar)
     vals = {k: float(out.params[k].value) for k in names}
     r = residual(out.params, tw, yw)
     J = jacobian(out.params, tw, yw)
@@ -493,33 +489,9 @@ def fit_solvent_escape(
     dof = n - npar
     redchi = rss / dof
     scale = 1.0 if (absolute_sigma and w is not None) else redchi
-    cov = _covariance(J, scale) if check.trustworthy else None
-    if cov is not None and not np.all(np.isfinite(cov)):
-        cov = None
-    if cov is None:
-        flags.append("covariance undefined")
-        reasons.append("no covariance: the Jacobian is singular or the result is refused")
-        stderr: dict[str, float | None] = {k: None for k in names}
-    else:
-        stderr = {k: float(math.sqrt(cov[i, i])) for i, k in enumerate(names)}
-    if vals["A"] == 0.0:
-        flags.append("at bound")
-        reasons.append("A ended at its bound 0: the data show no escape")
-        stderr["A"] = None
-    yscale = float(np.sqrt(np.mean((yw if w is None else yw * w) ** 2)))
-    exact = math.isfinite(rss) and math.sqrt(rss / n) <= _EXACT * yscale
-    if exact:
-        flags.append("exact fit")
-        reasons.append("residuals are zero to rounding")
-    elif cov is not None:
-        weak = [k for k in PARAMETERS if stderr[k] is not None and stderr[k] > abs(vals[k])]
-        if weak:
-            flags.append("parameter not significant")
-            reasons.append(f"stderr > |value| for {', '.join(weak)}")
-    t_end = float(np.max(t))
-    if window is not None and t_end < window:
-        flags.append("window edge")
-        reasons.append(f"the data end at {t_end:g} s, before the {window:g} s window")
+    cov, stderr = _covariance_and_stderr(J, scale, check, vals, names, flags, reasons)
+    _quality_flags(rss=rss, yw=yw, w=w, cov=cov, stderr=stderr, vals=vals, t=t, window=window,
+                   flags=flags, reasons=reasons)
 
     values = dict(vals)
     A = vals["A"]
@@ -538,40 +510,11 @@ def fit_solvent_escape(
     else:
         logger.info("%s: C1 = %.6g, A = %.6g 1/s (%d points, %s)", label, vals["C1"], A, n,
                     message)
-    statistics = {
-        "ndata": n,
-        "nvarys": npar,
-        "nfree": dof,
-        "chisqr": rss,
-        "redchi": redchi,
-        "residual_sd": math.sqrt(redchi) if math.isfinite(redchi) else float("nan"),
-        "nfev": int(getattr(out, "nfev", 0)),
-        "njev": int(getattr(out, "njev", 0) or 0),
-        "status": status,
-        "optimality": float(getattr(out, "optimality", float("nan"))),
-        "condition_number": check.condition_number,
-        "rank": check.rank,
-    }
-    details = {
-        "name": name,
-        "window_s": window,
-        "t_range_s": [float(tw.min()), float(tw.max())],
-        "rows_total": n_all,
-        "rows_used": n,
-        "rows_outside_window": int(n_all - n),
-        "weights": "none" if w is None else ("absolute sigma" if absolute_sigma
-                                             else "relative sigma"),
-        "covariance_scaling": "none (absolute sigma)" if absolute_sigma and w is not None
-        else "RSS/dof",
-        "start": p0,
-        "start_method": start_method,
-        "solver": solver,
-        "reasons": reasons,
-        "no_effect": list(check.no_effect),
-        "versions": {"lmfit": lmfit.__version__, "scipy": scipy.__version__,
-                     "numpy": np.__version__},
-        "curve": curve(tw, yw, solvent_loss(tw, vals["C1"], A) + vals.get("offset", 0.0)),
-    }
+    statistics = _statistics(out, n=n, npar=npar, rss=rss, redchi=redchi, status=status,
+                             check=check)
+    details = _details(name=name, window=window, tw=tw, yw=yw, n_all=n_all, w=w,
+                       absolute_sigma=absolute_sigma, p0=p0, start_method=start_method,
+                       solver=solver, reasons=reasons, check=check, vals=vals)
     return FitResult(
         model="solvent_escape",
         values=values,

@@ -22,14 +22,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from plgafit.card import arrhenius_parameters
+from plgafit.card.reader import read
 from plgafit.constants import ZERO_CELSIUS
 from plgafit.errors import ExtrapolationWarning, HealingError, UsageError
 from plgafit.healing.history import LN_VISCOSITY_MAX, FlowLaw, TemperatureHistory, celsius_span
 from plgafit.models.arrhenius import ln_tau
 from plgafit.models.solvent import fraction_lost
 
-__all__ = ["AnnealedMaterial", "SolventKinetics", "annealing_mode", "state_label"]
+__all__ = ["AnnealedMaterial", "SolventKinetics", "annealing_mode"]
 
 
 @dataclass(frozen=True)
@@ -42,7 +42,7 @@ class SolventKinetics:
         Mass fraction of solvent that escapes (Eq. 14's plateau), 1.
     rate_law
         (signed Q [J/mol], ln A(T_ref) [ln 1/s], T_ref [K]) of A(T): Q enters with the sign −1
-        of a rate (:func:`plgafit.card.arrhenius_parameters`).
+        of a rate (:meth:`plgafit.card.reader.Arrhenius.law`).
     T_range
         Temperatures (K) of the holds A was fitted to, if known.
     """
@@ -61,16 +61,12 @@ class SolventKinetics:
                              f"T_ref > 0 K, not {self.rate_law!r}")
 
     @classmethod
-    def from_card(cls, card: dict) -> SolventKinetics:
-        """C1 and the Arrhenius group of A from the card's ``solvent`` section."""
-        try:
-            solvent = card["solvent"]
-            C1, group = solvent["C1"]["value"], solvent["rate"]
-        except KeyError as exc:
-            raise UsageError(f"the card lacks {exc.args[0]!r}: the solvent state needs "
-                             "/solvent/C1 and /solvent/rate (isothermal TGA)") from None
-        return cls(C1=C1, rate_law=arrhenius_parameters(group),
-                   T_range=tuple(group.get("T_range") or ()) or None)
+    def from_card(cls, card) -> SolventKinetics:
+        """C1 and the Arrhenius group of A from the card's ``solvent`` section (a card's JSON
+        object or its :class:`plgafit.card.reader.Card` view)."""
+        solvent = read(card).solvent("the solvent state (isothermal TGA)")
+        return cls(C1=solvent.C1.value, rate_law=solvent.rate.law(),
+                   T_range=solvent.rate.T_range)
 
     def rate(self, T) -> np.ndarray:
         """A(T), 1/s, in log space.
@@ -141,28 +137,28 @@ class AnnealedMaterial:
     Tg: tuple[float | None, ...]
 
     @classmethod
-    def from_card(cls, card: dict) -> AnnealedMaterial:
+    def from_card(cls, card) -> AnnealedMaterial:
         """The card's states, ordered by X.
 
         Raises
         ------
         UsageError
-            Without ``annealed`` states, without the solvent kinetics that map hours to X, or
-            with two states at the same X.
+            Without ``annealed`` states, or with two states at the same X.
+        CardError
+            Without the solvent kinetics that map hours to X, or a state without what healing
+            needs (every pointer listed).
         """
-        states = card.get("annealed") or []
+        view = read(card)
+        states = view.states()
         if not states:
             raise UsageError("the card holds no annealed states (plgafit card --annealed)")
-        kinetics = SolventKinetics.from_card(card)
-        rows = [(0.0, FlowLaw.from_card(card), "unannealed", _tg(card))]
+        kinetics = SolventKinetics.from_card(view)
+        rows = [(0.0, FlowLaw.from_card(view), "unannealed", _tg(view))]
         for s in states:
-            where = state_label(s)
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", ExtrapolationWarning)  # the anneal T
-                X = kinetics.state_of_anneal(s["hours"], s["temperature"]["value"])
-            law = FlowLaw.from_card({"surface": s.get("surface", {}),
-                                     "viscoelastic": s.get("viscoelastic", {})})
-            rows.append((X, law, where, _tg(s)))
+                X = kinetics.state_of_anneal(s.hours, s.temperature)
+            rows.append((X, FlowLaw.from_card(s.card), s.label, _tg(s.card)))
         rows.sort(key=lambda r: r[0])
         Xs = [r[0] for r in rows]
         if any(b - a <= 1e-9 for a, b in itertools.pairwise(Xs)):
@@ -180,7 +176,7 @@ class AnnealedMaterial:
     def fully_annealed(self, card: dict) -> dict:
         """The card's state of highest X (``--annealing full``), as a card of its two
         sections: the material whose own uncertainties make the bands of that mode."""
-        state = next(s for s in card["annealed"] if state_label(s) == self.labels[-1])
+        state = next(s for s in read(card).states() if s.label == self.labels[-1]).card.doc
         return {"surface": state.get("surface", {}),
                 "viscoelastic": state.get("viscoelastic", {})}
 
@@ -274,7 +270,7 @@ def annealing_mode(card: dict | None, mode: str | None = None
 
     if mode is not None and mode not in ANNEALING_MODES:
         raise UsageError(f"--annealing is {', '.join(ANNEALING_MODES)}, not {mode!r}")
-    if card is None or not card.get("annealed"):
+    if card is None or not read(card).states():
         if mode not in (None, "none"):
             raise UsageError(f"--annealing {mode}: " + (
                 "it needs a --card with annealed states" if card is None else
@@ -283,12 +279,7 @@ def annealing_mode(card: dict | None, mode: str | None = None
     return mode or "coupled", AnnealedMaterial.from_card(card)
 
 
-def state_label(state: dict) -> str:
-    """``0.5 h at 65 °C``: an annealed state of a card, in words."""
-    return f"{state['hours']:g} h at {state['temperature']['value'] - ZERO_CELSIUS:g} °C"
-
-
-def _tg(section: dict) -> float | None:
+def _tg(view) -> float | None:
     """The E'' peak Tg (K) of a card or state, if measured."""
-    q = section.get("thermal", {}).get("Tg", {}).get("loss_modulus_peak")
-    return None if q is None else q["value"]
+    q = view.find("/thermal/Tg/loss_modulus_peak")
+    return None if q is None else q.value

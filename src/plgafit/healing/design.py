@@ -136,7 +136,7 @@ def _material(card: dict, mode: str | None):
     """(kind, model) of the draws: a rescaling of time by one material state, or the coupled
     integration (the mode as :func:`plgafit.healing.annealing.annealing_mode` resolves it)."""
     from plgafit.healing.annealing import annealing_mode
-    from plgafit.healing.bands import CoupledUncertainty, MaterialUncertainty
+    from plgafit.healing.uncertainty import CoupledUncertainty, MaterialUncertainty
 
     mode, annealed = annealing_mode(card, mode)
     if mode == "coupled":

@@ -20,7 +20,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from plgafit.card import arrhenius_parameters
+from plgafit.card.reader import read
 from plgafit.constants import MAX_TIME, ZERO_CELSIUS
 from plgafit.errors import ExtrapolationWarning, HealingError, LoaderError, UsageError
 from plgafit.io.history import read_history
@@ -199,25 +199,22 @@ class FlowLaw:
             T_ref=T_ref))
 
     @classmethod
-    def from_card(cls, card: dict) -> FlowLaw:
+    def from_card(cls, card) -> FlowLaw:
         """γ from ``surface.gamma`` and μ(T) from the card's E_s, E_r, τ_s and τ_m groups.
 
         μ is the shear viscosity (:class:`ShearViscosity`), not the card's uniaxial
         ``eta_m`` = 3 μ_m (PHYSICS.md §5). Without E_s or τ_s the SLS arm is left out.
-        """
-        try:
-            gamma = card["surface"]["gamma"]["value"]
-            v = card["viscoelastic"]
-            E_r, g_m = v["E_r"]["value"], v["tau_m"]
-        except KeyError as exc:
-            raise UsageError(f"the card lacks {exc.args[0]!r}: healing needs /surface/gamma, "
-                             "/viscoelastic/E_r and /viscoelastic/tau_m") from None
+        ``card`` is a card's JSON object or its :class:`plgafit.card.reader.Card` view.
 
-        arm = "E_s" in v and "tau_s" in v
-        return cls(gamma=gamma, viscosity=ShearViscosity(
-            E_s=v["E_s"]["value"] if arm else 0.0, E_r=E_r, tau_m=arrhenius_parameters(g_m),
-            tau_s=arrhenius_parameters(v["tau_s"]) if arm else None,
-            T_range=tuple(g_m.get("T_range") or ()) or None))
+        Raises
+        ------
+        CardError
+            Listing every pointer healing needs that the card lacks.
+        """
+        m = read(card).material("healing")
+        return cls(gamma=m.gamma.value, viscosity=ShearViscosity(
+            E_s=m.E_s.value if m.arm else 0.0, E_r=m.E_r.value, tau_m=m.tau_m.law(),
+            tau_s=m.tau_s.law() if m.arm else None, T_range=m.tau_m.T_range))
 
     @property
     def T_range(self) -> tuple[float, float] | None:

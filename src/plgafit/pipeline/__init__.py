@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from plgafit.card import quantity
+from plgafit.card.reader import read
 from plgafit.constants import ZERO_CELSIUS
 from plgafit.errors import (
     CardFitError,
@@ -307,18 +308,15 @@ def prony_at(card: dict, temperature: float | None = None):
                                note=pr.get("note", ""))
         except ValueError as exc:
             raise PlgafitError(f"/prony: {exc}") from None
-    v = card.get("viscoelastic", {})
-    missing = [k for k in ("E_s", "E_r", "tau_s", "tau_m") if k not in v]
-    if missing:
-        raise PlgafitError("the card lacks /viscoelastic/" + ", /viscoelastic/".join(missing)
-                           + ": a Prony series needs E_s, E_r, tau_s and tau_m")
-    E_inf = card.get("prony", {}).get("E_inf", {}).get("value", 0.0)
-    for key in ("tau_s", "tau_m"):
-        lo, hi = v[key].get("T_range", (temperature, temperature))
+    view = read(card)
+    m = view.material("a Prony series", arm=True)
+    E_inf = view.find("/prony/E_inf")
+    for key, group in (("tau_s", m.tau_s), ("tau_m", m.tau_m)):
+        lo, hi = group.T_range or (temperature, temperature)
         if not lo - 1e-9 <= temperature <= hi + 1e-9:
             warnings.warn(f"{key}: {temperature:.2f} K is outside the fitted range "
                           f"{lo:.2f}-{hi:.2f} K", ExtrapolationWarning, stacklevel=2)
-    return series_at(v, temperature, E_inf)
+    return series_at(card["viscoelastic"], temperature, 0.0 if E_inf is None else E_inf.value)
 
 
 def export_prony(card: dict, fmt: str, *, temperature: float | None = None,
@@ -400,10 +398,7 @@ def long_term_modulus_effect(card: dict, series, fraction: float = 0.85) -> dict
     from plgafit.healing.viscoelastic import viscoelastic_healing_times, viscoelastic_plateau
     from plgafit.units import readable_duration
 
-    gamma = card.get("surface", {}).get("gamma", {}).get("value")
-    if gamma is None:
-        raise PlgafitError("the card has no /surface/gamma: the effect of E_inf on healing "
-                           "needs the surface tension")
+    gamma = read(card).quantity("/surface/gamma", "the effect of E_inf on healing").value
     g = PoreGeometry.from_volume(REFERENCE_PORE["V0"], REFERENCE_PORE["aspect"],
                                  REFERENCE_PORE["H0"])
     exact = _dc.replace(series, E_inf=0.0)

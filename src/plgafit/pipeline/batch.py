@@ -13,6 +13,7 @@ import logging
 import warnings
 from pathlib import Path
 
+from plgafit.card.reader import read
 from plgafit.constants import ZERO_CELSIUS
 from plgafit.errors import PlgafitError, PlgafitWarning, UsageError
 
@@ -65,21 +66,17 @@ def summary_row(result: dict, card_path: Path | None) -> dict:
     if "error" in result:
         row.update(status="error", error=result["error"])
         return row
-    card = result["card"]
+    card = read(result["card"])
 
-    def value(*path, k=1.0, offset=0.0):
-        node = card
-        for p in path:
-            node = node.get(p, {}) if isinstance(node, dict) else {}
-        v = node.get("value") if isinstance(node, dict) else None
-        return "" if v is None else f"{v * k + offset:.6g}"
+    def value(pointer, k=1.0, offset=0.0):
+        q = card.find(pointer)
+        return "" if q is None else f"{q.value * k + offset:.6g}"
 
-    mu = card.get("viscoelastic", {}).get("mu", {})
-    row.update(status="ok", card=str(card_path), inputs=str(len(card.get("inputs", []))))
-    row["Tg E'' peak [°C]"] = value("thermal", "Tg", "loss_modulus_peak", offset=-ZERO_CELSIUS)
-    row["E_r [MPa]"] = value("viscoelastic", "E_r", k=1e-6)
-    row["tau_m Q [kJ/mol]"] = value("viscoelastic", "tau_m", "Q", k=1e-3)
-    row["mu at T_ref [Pa s]"] = value("viscoelastic", "mu", "at_T_ref")
-    row["T_ref [°C]"] = "" if not mu else f"{mu['T_ref']['value'] - ZERO_CELSIUS:.6g}"
-    row["gamma [mN/m]"] = value("surface", "gamma", k=1e3)
+    row.update(status="ok", card=str(card_path), inputs=str(len(card.doc.get("inputs", []))))
+    row["Tg E'' peak [°C]"] = value("/thermal/Tg/loss_modulus_peak", offset=-ZERO_CELSIUS)
+    row["E_r [MPa]"] = value("/viscoelastic/E_r", k=1e-6)
+    row["tau_m Q [kJ/mol]"] = value("/viscoelastic/tau_m/Q", k=1e-3)
+    row["mu at T_ref [Pa s]"] = value("/viscoelastic/mu/at_T_ref")
+    row["T_ref [°C]"] = value("/viscoelastic/mu/T_ref", offset=-ZERO_CELSIUS)
+    row["gamma [mN/m]"] = value("/surface/gamma", k=1e3)
     return row

@@ -440,10 +440,10 @@ def prony_section(card: dict, T: float | None, E_inf: float) -> dict | None:
 
 def card_arrhenius(group: dict, T: float) -> float:
     """Evaluate a card's Arrhenius group at T (K), in log space (paper Eq. 2)."""
-    from plgafit.card import arrhenius_parameters
+    from plgafit.card.reader import Arrhenius
     from plgafit.models.arrhenius import ln_tau
 
-    return math.exp(ln_tau(T, *arrhenius_parameters(group)))
+    return math.exp(ln_tau(T, *Arrhenius.of(group, "").law()))
 
 
 def series_at(viscoelastic: dict, T: float, E_inf: float = 0.0):
