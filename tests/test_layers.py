@@ -95,7 +95,11 @@ def test_the_cli_rule_catches_an_import_of_a_healing_module(tmp_path):
 # module over 600 lines unless it is one cohesive algorithm, named here with why.
 MAX_FUNCTION_LINES = 120
 MAX_MODULE_LINES = 600
-LARGE_MODULES: dict[str, str] = {}
+LARGE_MODULES = {
+    "io/_blocks.py": "one algorithm: the two-path parse of a numeric text block, pandas' C reader "
+                     "first and, when it fails, the line-by-line diagnosis at the same offsets; "
+                     "its grammar and the cell blocks are io/_cells.py",
+}
 
 
 def _long_functions(tree: ast.AST):

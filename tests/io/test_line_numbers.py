@@ -9,7 +9,7 @@ import random
 
 import pytest
 
-from plgafit.io._table import Block
+from plgafit.io._blocks import Block
 from plgafit.io._text import count_lines, read_text_file
 
 _PIECES = ["1,2", "3,4", "", "  ", "\t", " \r", "5,6"]

@@ -340,6 +340,119 @@ def _rkc_step(f, y, f0, h: float, rho: float):
     return y_cur, f1, surf1, m
 
 
+def _scaled_lengths(a0: float, b0: float, H0: float, S0: float | None, fractions,
+                    fillet: float):
+    """Check the arguments of :func:`simulate` and scale its lengths by ℓ = max(a0, b0).
+
+    Returns the sorted fractions, ℓ, the wall radius S0 in the given unit (10 a0 by default),
+    and a0, b0, H0, S0 over ℓ.
+    """
+    fr = np.sort(np.asarray(fractions, dtype=float))
+    if fr.size == 0 or np.any((fr <= 0) | (fr >= 1)):
+        raise UsageError(f"healing fractions must lie in (0, 1), not {fractions!r}")
+    if not (0 < fillet <= 0.2):
+        raise UsageError(f"the fillet radius is a fraction of a0 in (0, 0.2], not {fillet!r}")
+    ell = max(a0, b0)
+    S0 = 10.0 * a0 if S0 is None else S0
+    a, b, H, S = a0 / ell, b0 / ell, H0 / ell, S0 / ell
+    if not (b < H and S > 1.5 * a):
+        raise UsageError("need b0 < H0 (the pore inside the film) and S0 > 1.5 a0")
+    if a0 / b0 < ASPECT_MIN * (1 - 1e-9):
+        raise UsageError(f"a0/b0 = {a0 / b0:.3g} is below {ASPECT_MIN}: the walls of so narrow "
+                         "a pore close before its bottom rises and zip shut through a cusp "
+                         "(a coalescence of the walls), which the nonlinear level does not "
+                         "model")
+    return fr, ell, S0, a, b, H, S
+
+
+def _velocity(S: float, wall: tuple[float, float], stats: dict, max_solves: int,
+              time_budget: float | None, thin: float, where):
+    """The node velocity ``f(y) -> (v, surface)`` of the capillary flow, within the budgets.
+
+    ``stats["solves"]`` counts the calls; the clock of ``time_budget`` starts here. A budget
+    message reports ``where() -> (depth over b0, ξ in the length unit)`` and ``thin`` = a0/H0.
+    """
+    started = time.perf_counter()
+
+    def f(y):
+        stats["solves"] += 1
+        if time_budget is not None and time.perf_counter() - started > time_budget:
+            depth, xi = where()
+            raise HealingError(
+                f"the nonlinear run exceeded its time budget of {time_budget:g} s (depth "
+                f"{depth:.3g} b0 at xi = {xi:.4g}); raise the budget, loosen the "
+                "tolerance, or use the table or linear level")
+        if stats["solves"] > max_solves:
+            depth, xi = where()
+            raise HealingError(
+                f"the nonlinear run needs more than {max_solves} Stokes solves (depth "
+                f"{depth:.3g} b0 at xi = {xi:.4g}): with a0/H0 = {thin:.3g} the film "
+                "is thin under a wide pore and heals by slow lubrication flow while its "
+                "shortest waves stay stiff; loosen the tolerance, or use level='linear' "
+                "where b0/H0 is small")
+        u, surf = solve_velocity(y[0], y[1], S, wall)
+        g = surf.at(surf.t)
+        un = u[0] * g["nz"] + u[1] * g["nr"]
+        v = np.stack([un * g["nr"], un * g["nz"]])
+        v[0, 0] = v[0, -1] = 0.0          # the axis and the corner stay on their lines
+        if not np.all(np.isfinite(v)):
+            raise HealingError("the nonlinear solver produced a non-finite velocity")
+        return v, surf
+
+    return f
+
+
+def _depth_on_axis(datum: str, H: float, b: float):
+    """``depth(z)`` and ``depth_rate(v)`` on the axis over b0, measured from the datum.
+
+    ``z`` are the node heights and ``v`` the (2, N) node velocities. Raises UsageError for a
+    datum not in :data:`DATUMS`.
+    """
+    if datum not in DATUMS:
+        raise UsageError(f"datum must be one of {', '.join(DATUMS)}, not {datum!r}")
+    # the depth on the axis: from the surface at the wall (index -1), or from the initial
+    # free surface z = H
+    def depth(zz):
+        return ((zz[-1] if datum == "wall" else H) - zz[0]) / b
+
+    def depth_rate(kk):
+        return ((kk[1, -1] if datum == "wall" else 0.0) - kk[1, 0]) / b
+
+    return depth, depth_rate
+
+
+def _check_reachable(last, vol0: float, H: float, S: float, b: float, datum: str,
+                     S0_a0: float) -> None:
+    """Raise UsageError if the depth never reaches that of the healing fraction ``last``.
+
+    ``vol0`` is the initial liquid volume and ``S0_a0`` the wall radius over a0, for the
+    message; the other lengths are over ℓ.
+    """
+    # volume conservation: the surface ends flat at vol0/(π S²), below H by about V0/(π S²)
+    final = (H - vol0 / (math.pi * S * S)) / b if datum == "initial" else 0.0
+    if 1.0 - last <= final:
+        raise UsageError(f"healing fraction {last:g} is never reached with the wall at "
+                         f"S0 = {S0_a0:g} a0 and the depth measured from the initial "
+                         f"surface: the depth tends to {final:.3g} b0 as the surface sinks by "
+                         "V0/(pi S0^2); use datum='wall' or a wider S0")
+
+
+def _step_error(y, y1, k1, k4, step: float, gap, res: Resolution, b: float):
+    """The error of an RKC step over its tolerance (accept at most 1), and the step factor.
+
+    ``k1`` and ``k4`` are the velocities at the start and the end of the step and ``gap`` the
+    node spacings at its start.
+    """
+    err = 0.8 * (y - y1) + 0.4 * step * (k1 + k4)
+    # error per node against rtol × b0 × its spacing × n: rtol b0 at the base spacing,
+    # less where the nodes are denser (the fillet, a narrow tip), so no node overtakes
+    # another
+    h_node = np.minimum(np.concatenate([gap[:1], gap]), np.concatenate([gap, gap[-1:]]))
+    en = float(np.max(np.hypot(*err) / (res.rtol * res.n * b * h_node)))
+    fac = min(4.0, max(0.2, 0.8 * max(en, 1e-12) ** (-1.0 / 3.0)))
+    return en, fac
+
+
 def simulate(a0: float, b0: float, H0: float, *, S0: float | None = None, fractions=(0.85,),
              resolution: Resolution | None = None, fillet: float = 0.03, profiles=(),
              xi_max: float | None = None, progress=None, partial: bool = False,
@@ -396,21 +509,7 @@ def simulate(a0: float, b0: float, H0: float, *, S0: float | None = None, fracti
         measured from the initial surface, never reaches with the wall at S0.
     """
     res = resolution or Resolution()
-    fr = np.sort(np.asarray(fractions, dtype=float))
-    if fr.size == 0 or np.any((fr <= 0) | (fr >= 1)):
-        raise UsageError(f"healing fractions must lie in (0, 1), not {fractions!r}")
-    if not (0 < fillet <= 0.2):
-        raise UsageError(f"the fillet radius is a fraction of a0 in (0, 0.2], not {fillet!r}")
-    ell = max(a0, b0)
-    S0 = 10.0 * a0 if S0 is None else S0
-    a, b, H, S = a0 / ell, b0 / ell, H0 / ell, S0 / ell
-    if not (b < H and S > 1.5 * a):
-        raise UsageError("need b0 < H0 (the pore inside the film) and S0 > 1.5 a0")
-    if a0 / b0 < ASPECT_MIN * (1 - 1e-9):
-        raise UsageError(f"a0/b0 = {a0 / b0:.3g} is below {ASPECT_MIN}: the walls of so narrow "
-                         "a pore close before its bottom rises and zip shut through a cusp "
-                         "(a coalescence of the walls), which the nonlinear level does not "
-                         "model")
+    fr, ell, S0, a, b, H, S = _scaled_lengths(a0, b0, H0, S0, fractions, fillet)
     rho = fillet * min(a, b)
     r, z, s_rim = _initial_nodes(a, b, H, S, rho, res)
     wall = (0.5 * max(H, 1.0), 4.0 / res.n)
@@ -419,53 +518,15 @@ def simulate(a0: float, b0: float, H0: float, *, S0: float | None = None, fracti
     stats = {"steps": 0, "rejected": 0, "solves": 0, "max_nodes": r.size, "remeshes": 0,
              "stages": 0}
 
-    started = time.perf_counter()
     # the state that f's budget messages report: a budget can run out at the first solve
     xi, ds = 0.0, [1.0]
-
-    def f(y):
-        stats["solves"] += 1
-        if time_budget is not None and time.perf_counter() - started > time_budget:
-            raise HealingError(
-                f"the nonlinear run exceeded its time budget of {time_budget:g} s (depth "
-                f"{ds[-1]:.3g} b0 at xi = {xi * ell:.4g}); raise the budget, loosen the "
-                "tolerance, or use the table or linear level")
-        if stats["solves"] > max_solves:
-            raise HealingError(
-                f"the nonlinear run needs more than {max_solves} Stokes solves (depth "
-                f"{ds[-1]:.3g} b0 at xi = {xi * ell:.4g}): with a0/H0 = {a0 / H0:.3g} the film "
-                "is thin under a wide pore and heals by slow lubrication flow while its "
-                "shortest waves stay stiff; loosen the tolerance, or use level='linear' "
-                "where b0/H0 is small")
-        u, surf = solve_velocity(y[0], y[1], S, wall)
-        g = surf.at(surf.t)
-        un = u[0] * g["nz"] + u[1] * g["nr"]
-        v = np.stack([un * g["nr"], un * g["nz"]])
-        v[0, 0] = v[0, -1] = 0.0          # the axis and the corner stay on their lines
-        if not np.all(np.isfinite(v)):
-            raise HealingError("the nonlinear solver produced a non-finite velocity")
-        return v, surf
-
-    if datum not in DATUMS:
-        raise UsageError(f"datum must be one of {', '.join(DATUMS)}, not {datum!r}")
-    # the depth on the axis: from the surface at the wall (index -1), or from the initial
-    # free surface z = H
-    def depth(zz):
-        return ((zz[-1] if datum == "wall" else H) - zz[0]) / b
-
-    def depth_rate(kk):
-        return ((kk[1, -1] if datum == "wall" else 0.0) - kk[1, 0]) / b
+    f = _velocity(S, wall, stats, max_solves, time_budget, a0 / H0, lambda: (ds[-1], xi * ell))
+    depth, depth_rate = _depth_on_axis(datum, H, b)
 
     y = np.stack([r, z])
     k1, surf = f(y)
     vol0 = surf.volume()
-    # volume conservation: the surface ends flat at vol0/(π S²), below H by about V0/(π S²)
-    final = (H - vol0 / (math.pi * S * S)) / b if datum == "initial" else 0.0
-    if 1.0 - fr[-1] <= final:
-        raise UsageError(f"healing fraction {fr[-1]:g} is never reached with the wall at "
-                         f"S0 = {S0 / a0:g} a0 and the depth measured from the initial "
-                         f"surface: the depth tends to {final:.3g} b0 as the surface sinks by "
-                         "V0/(pi S0^2); use datum='wall' or a wider S0")
+    _check_reachable(fr[-1], vol0, H, S, b, datum, S0 / a0)
     V0 = 2.0 / 3.0 * math.pi * a * a * b
     drift = 0.0
     xs, ds = [0.0], [depth(y[1])]
@@ -484,13 +545,7 @@ def simulate(a0: float, b0: float, H0: float, *, S0: float | None = None, fracti
         # the capillary operator is a gradient flow: real spectrum up to ≈ 1.5/h_min (power
         # iteration on the discretised operator gives 1.47-1.52 for n = 12-24); 2/h_min bounds it
         y1, k4, surf1, stages = _rkc_step(f, y, k1, step, _RHO_H / float(gap.min()))
-        err = 0.8 * (y - y1) + 0.4 * step * (k1 + k4)
-        # error per node against rtol × b0 × its spacing × n: rtol b0 at the base spacing,
-        # less where the nodes are denser (the fillet, a narrow tip), so no node overtakes
-        # another
-        h_node = np.minimum(np.concatenate([gap[:1], gap]), np.concatenate([gap, gap[-1:]]))
-        en = float(np.max(np.hypot(*err) / (res.rtol * res.n * b * h_node)))
-        fac = min(4.0, max(0.2, 0.8 * max(en, 1e-12) ** (-1.0 / 3.0)))
+        en, fac = _step_error(y, y1, k1, k4, step, gap, res, b)
         if en > 1.0:
             stats["rejected"] += 1
             dt = step * fac

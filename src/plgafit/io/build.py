@@ -13,7 +13,7 @@ import numpy as np
 
 from plgafit.constants import ZERO_CELSIUS
 from plgafit.errors import UnknownKindError
-from plgafit.io._table import ParsedBlock
+from plgafit.io._cells import ParsedBlock
 from plgafit.io.checks import (
     check_angle,
     check_mass_fraction,

@@ -12,7 +12,7 @@ import re
 
 import numpy as np
 
-from plgafit.io._table import ParsedBlock
+from plgafit.io._cells import ParsedBlock
 from plgafit.io.parsed import FLOAT_MAX, ParsedFile, RawStep, error
 from plgafit.types import Column
 from plgafit.units import DIMENSIONS, parse_unit

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from plgafit.errors import LoaderError
-from plgafit.io._table import ArrayBlock
+from plgafit.io._cells import ArrayBlock
 from plgafit.io._workbook import Workbook, read_workbook
 from plgafit.io.columns import find_column
 from plgafit.io.detect import geometry_from

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from plgafit.io._table import Block
+from plgafit.io._blocks import Block
 from plgafit.io._text import TextFile
 from plgafit.io.parsed import ParsedFile, RawStep
 

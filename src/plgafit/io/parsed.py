@@ -17,7 +17,7 @@ import numpy as np
 
 from plgafit.constants import ZERO_CELSIUS
 from plgafit.errors import LoaderError, LoaderWarning
-from plgafit.io._table import Block
+from plgafit.io._blocks import Block
 from plgafit.io._text import TextFile
 
 #: The largest float64: a value that converts to SI above it overflows.

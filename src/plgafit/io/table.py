@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import re
 
-from plgafit.io._table import Block
+from plgafit.io._blocks import Block
 from plgafit.io._text import TextFile, offset_after_lines
 from plgafit.io.columns import find_column
 from plgafit.io.parsed import ParsedFile, RawStep

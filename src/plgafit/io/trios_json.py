@@ -19,7 +19,7 @@ import json
 import numpy as np
 
 from plgafit.errors import LoaderError
-from plgafit.io._table import ArrayBlock
+from plgafit.io._cells import ArrayBlock
 from plgafit.io._text import TextFile
 from plgafit.io.detect import geometry_from
 from plgafit.io.parsed import ParsedFile, RawStep

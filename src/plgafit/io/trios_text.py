@@ -18,7 +18,7 @@ from __future__ import annotations
 import itertools
 import re
 
-from plgafit.io._table import Block
+from plgafit.io._blocks import Block
 from plgafit.io._text import TextFile
 from plgafit.io.detect import geometry_from
 from plgafit.io.parsed import ParsedFile, RawStep

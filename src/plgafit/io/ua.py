@@ -14,7 +14,7 @@ import re
 import numpy as np
 
 from plgafit.constants import ZERO_CELSIUS
-from plgafit.io._table import Block
+from plgafit.io._blocks import Block
 from plgafit.io._text import TextFile
 from plgafit.io.detect import geometry_from
 from plgafit.io.parsed import ParsedFile, RawStep

@@ -1,4 +1,4 @@
-"""Numeric blocks: fast parsing with pandas' C reader, exact error locations when it fails.
+"""Numeric blocks of text: fast parsing with pandas' C reader, exact error locations when it fails.
 
 A block is a run of delimited data lines inside a :class:`~plgafit.io._text.TextFile`. The fast
 path hands the bytes to :func:`pandas.read_csv` with a fixed float64 dtype for every column that is
@@ -22,6 +22,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from plgafit.errors import LoaderError
+from plgafit.io._cells import (
+    BLANKS,
+    FLOAT_COMMA,
+    FLOAT_POINT,
+    INF,
+    MISSING,
+    MISSING_TOKENS,
+    THOUSANDS_DOT,
+    ParsedBlock,
+    sniff_decimal,
+)
 from plgafit.io._text import (
     TextFile,
     count_lines,
@@ -34,34 +45,14 @@ from plgafit.io._text import (
 
 logger = logging.getLogger(__name__)
 
-__all__ = ["MISSING_TOKENS", "ArrayBlock", "Block", "ParsedBlock", "sniff_decimal"]
+__all__ = ["Block"]
 
-#: Tokens that mean "no value" in instrument exports. They are errors unless nan_policy="omit".
-MISSING_TOKENS = (
-    "", "nan", "NaN", "NAN", "NA", "n/a", "N/A", "#N/A", "-", "--", "---", "null", "NULL",
-    "None", "-1.#IND", "1.#IND", "-1.#QNAN", "1.#QNAN", "-nan", "OVER", "UNDER", "Overflow",
-)
-_MISSING = frozenset(MISSING_TOKENS)
 #: Columns beyond which a block is parsed column-selectively (:meth:`Block._wide`): the widest
 #: export seen, the TRIOS JSON of FORMATS.md §1.4, has 66 columns, a LIMS export about 30.
 WIDE_TABLE = 256
-# ASCII only: a parser reads "0-9" and " \t", so a Unicode digit (٧) or a no-break space in a
-# cell must fail these patterns too, and be named at its own line and column. Possessive
-# quantifiers (++, *+, ?+): a cell of a million digits and a letter fails in one pass, where
-# "\d+\.?\d*" would try every split of the digits (17 s for 20,000 of them).
-_FLOAT_POINT = re.compile(r"^\s*+[+-]?(?:\d++(?:\.\d*+)?|\.\d++)(?:[eE][+-]?\d++)?+\s*+$",
-                          re.ASCII)
-_FLOAT_COMMA = re.compile(r"^\s*+[+-]?(?:\d++(?:,\d*+)?|,\d++)(?:[eE][+-]?\d++)?+\s*+$",
-                          re.ASCII)
-_THOUSANDS_DOT = re.compile(r"^\s*[+-]?\d{1,3}(?:\.\d{3})+(?:,\d*)?(?:[eE][+-]?\d+)?\s*$",
-                            re.ASCII)
-_INF = re.compile(r"^\s*[+-]?(?:inf|infinity)\s*$", re.IGNORECASE | re.ASCII)
 #: A line holding only blanks, found from the newline before it: the lines pandas skips with
 #: skip_blank_lines.
 _BLANK_LINE = re.compile(rb"\n[ \t\r\f\v]*(?=\n|\Z)")
-#: What str.strip() may remove from a cell before it is judged: ASCII blanks only.
-_BLANKS = " \t\r\n\f\v"
-_COMMA_NUMBER = re.compile(rb"(?:^|[;\t ])[+-]?\d+,\d+(?:[eE][+-]?\d+)?(?=$|[;\t ])", re.M)
 #: The exponent of a number below 1e-307, after its "e-" or "E-": it may underflow a double.
 #: Each pattern starts with a literal, which the regular-expression engine finds by fast search
 #: (0.5 s for 66 MB of exponent-dense text here, against 33 s for a pattern of whole numbers).
@@ -70,7 +61,6 @@ _TINY_EXPONENTS = tuple(re.compile(e + rb"(?:30[89]|3[1-9]\d|[4-9]\d\d|[1-9]\d{3
 _NUMBER_BYTES = frozenset(b"0123456789+-")
 _SMALLEST_NORMAL = float(np.finfo(float).tiny)
 _NON_BLANK = re.compile(rb"[^ \t\r\n\f\v]+")
-_POINT_NUMBER = re.compile(rb"(?:^|[;\t ,])[+-]?\d*\.\d+(?:[eE][+-]?\d+)?(?=$|[;\t ,])", re.M)
 
 
 #: A block that starts further into the file than this is not read by pandas from the file
@@ -109,44 +99,8 @@ def _exact_floats(pandas_version: str) -> dict:
     return {} if (major, minor) >= (3, 1) else {"float_precision": "round_trip"}
 
 
-def sniff_decimal(sample: bytes, delimiter: str | None) -> tuple[str, str | None]:
-    """Guess the decimal mark (and a thousands separator) from a sample of data lines.
-
-    A comma can be a decimal mark only when it is not the delimiter. The mark used by most
-    numbers wins; ``'.'`` is taken as a thousands separator when some dotted numbers are grouped
-    in threes (``1.234,5``). A sample that mixes marks is left for the strict parse, which names
-    the first inconsistent line.
-    """
-    if delimiter == ",":
-        return ".", None
-    commas = len(_COMMA_NUMBER.findall(sample))
-    if not commas:
-        return ".", None
-    points = len(_POINT_NUMBER.findall(sample))
-    sep = rb"[;\t\n ]+" if delimiter is None else re.escape(delimiter.encode()) + rb"|\n"
-    dotted = [t.decode("utf-8", "replace") for t in re.split(sep, sample) if b"." in t]
-    grouped = sum(1 for t in dotted if _THOUSANDS_DOT.match(t))
-    if grouped:
-        return ",", "."
-    if points > commas:
-        return ".", None
-    return ",", None
-
-
 class _BlankLines(Exception):
     """The strict parse failed on blank lines only."""
-
-
-@dataclass(frozen=True)
-class ParsedBlock:
-    """The numeric columns of a block, the 1-based line of each row, and the rows dropped."""
-
-    columns: dict[int, np.ndarray]
-    lines: np.ndarray
-    dropped: tuple[tuple[int, str], ...] = ()
-    decimal: str = "."
-    thousands: str | None = None
-    warnings: tuple[str, ...] = ()
 
 
 @dataclass
@@ -243,6 +197,57 @@ class Block:
         offset = 1 if self.skip_first_field else 0
         usecols = sorted({i + offset for i in indices})
         t0 = time.perf_counter()
+        source, kwargs = self._csv_arguments(usecols, decimal, thousands, skip_blank, nan_policy)
+        n_lines = in_background(count_lines, self.text.data, self.start, self.stop) \
+            if skip_blank else None
+        try:
+            with warnings.catch_warnings():
+                # pandas only warns when the first row is wider than the names, and drops data.
+                warnings.simplefilter("error", pd.errors.ParserWarning)
+                frame = pd.read_csv(source, **kwargs)
+        except (ValueError, pd.errors.ParserError, pd.errors.ParserWarning, IndexError):
+            self._diagnose(indices, decimal, thousands, nan_policy)  # raises at a bad line
+            if not skip_blank:
+                raise _BlankLines from None  # nothing wrong but blank lines: skip them
+            raise self._unparsable() from None
+        if self._wide() or self._short_rows(frame, usecols):
+            self._diagnose([], decimal, thousands, nan_policy)  # raises at a row of wrong width
+        if thousands is not None:
+            self._check_thousands(indices)
+        cols = {i: frame[i + offset].to_numpy() for i in indices}
+        n = len(frame)
+        del frame
+        for col in cols.values():
+            # The frame is gone and nothing else sees its memory: the columns are ours, and
+            # the unit conversion may work in place instead of doubling the memory.
+            col.setflags(write=True)
+        lines = self._line_numbers(n, n if n_lines is None else n_lines.result())
+        cols, lines, dropped = self._drop_marked(cols, lines)
+        cols, lines = self._drop_missing(cols, lines, dropped, indices, decimal, thousands,
+                                         nan_policy)
+        logger.info(
+            "%s: parsed %d rows x %d columns in %.3f s",
+            self.text.path.name, n, len(indices), time.perf_counter() - t0,
+        )
+        dropped.sort()
+        # A number below the range of a double reads as 0 or as a subnormal: only the rows up
+        # to the last that holds one need the text scan for its cause (a time column starting
+        # at 0 s is scanned for one line, a sound file of no zeros not at all).
+        small = [np.flatnonzero(np.abs(c) < _SMALLEST_NORMAL) for c in cols.values()]
+        last = max((int(k[-1]) for k in small if k.size), default=-1)
+        tiny = () if last < 0 else self._tiny_numbers(indices, offset, decimal, offset_after_lines(
+            self.text.data, self.start, int(lines[last]) + 1 - self.first_line))
+        return ParsedBlock(cols, lines, tuple(dropped), decimal, thousands, tiny)
+
+    def _csv_arguments(self, usecols: list[int], decimal: str, thousands: str | None,
+                       skip_blank: bool, nan_policy: str) -> tuple:
+        """The source and the :func:`pandas.read_csv` options of the strict parse of a block.
+
+        The source is the file itself where pandas may read it from there, else a stream over
+        the block; ``usecols`` are the fields read as float64.
+        """
+        import pandas as pd
+
         kwargs = dict(
             header=None,
             # Naming every field makes the C reader reject any row with too many fields.
@@ -279,30 +284,13 @@ class Block:
             kwargs["encoding"] = self.text.encoding
         else:
             source = _ViewReader(self.text.data, self.start, self.stop)
-        n_lines = in_background(count_lines, self.text.data, self.start, self.stop) \
-            if skip_blank else None
-        try:
-            with warnings.catch_warnings():
-                # pandas only warns when the first row is wider than the names, and drops data.
-                warnings.simplefilter("error", pd.errors.ParserWarning)
-                frame = pd.read_csv(source, **kwargs)
-        except (ValueError, pd.errors.ParserError, pd.errors.ParserWarning, IndexError):
-            self._diagnose(indices, decimal, thousands, nan_policy)  # raises at a bad line
-            if not skip_blank:
-                raise _BlankLines from None  # nothing wrong but blank lines: skip them
-            raise self._unparsable() from None
-        if self._wide() or self._short_rows(frame, usecols):
-            self._diagnose([], decimal, thousands, nan_policy)  # raises at a row of wrong width
-        if thousands is not None:
-            self._check_thousands(indices)
-        cols = {i: frame[i + offset].to_numpy() for i in indices}
-        n = len(frame)
-        del frame
-        for col in cols.values():
-            # The frame is gone and nothing else sees its memory: the columns are ours, and
-            # the unit conversion may work in place instead of doubling the memory.
-            col.setflags(write=True)
-        lines = self._line_numbers(n, n if n_lines is None else n_lines.result())
+        return source, kwargs
+
+    def _drop_marked(self, cols: dict[int, np.ndarray], lines: np.ndarray) -> tuple:
+        """Drop the rows of the marker lines (``drop_lines``).
+
+        Returns the columns and the lines left, and the ``(line, reason)`` of each row dropped.
+        """
         dropped: list[tuple[int, str]] = []
         if self.drop_lines:
             marked = np.isin(lines, np.fromiter(self.drop_lines, dtype=np.int64))
@@ -313,6 +301,17 @@ class Block:
                 raise self.text.error(
                     f"no data rows: every row is dropped ({dropped[0][1]})",
                     line=self.first_line, expected="at least one data row")
+        return cols, lines, dropped
+
+    def _drop_missing(self, cols: dict[int, np.ndarray], lines: np.ndarray,
+                      dropped: list[tuple[int, str]], indices: list[int], decimal: str,
+                      thousands: str | None, nan_policy: str) -> tuple:
+        """Raise at an infinite value, and at a missing one unless ``nan_policy="omit"``.
+
+        Rows with a missing value are dropped and added to ``dropped``; returns the columns and
+        the lines left.
+        """
+        offset = 1 if self.skip_first_field else 0
         keep = None
         for i in indices:
             col = cols[i]
@@ -341,19 +340,7 @@ class Block:
                     "no data rows left after dropping rows with missing values",
                     line=self.first_line,
                 )
-        logger.info(
-            "%s: parsed %d rows x %d columns in %.3f s",
-            self.text.path.name, n, len(indices), time.perf_counter() - t0,
-        )
-        dropped.sort()
-        # A number below the range of a double reads as 0 or as a subnormal: only the rows up
-        # to the last that holds one need the text scan for its cause (a time column starting
-        # at 0 s is scanned for one line, a sound file of no zeros not at all).
-        small = [np.flatnonzero(np.abs(c) < _SMALLEST_NORMAL) for c in cols.values()]
-        last = max((int(k[-1]) for k in small if k.size), default=-1)
-        tiny = () if last < 0 else self._tiny_numbers(indices, offset, decimal, offset_after_lines(
-            self.text.data, self.start, int(lines[last]) + 1 - self.first_line))
-        return ParsedBlock(cols, lines, tuple(dropped), decimal, thousands, tiny)
+        return cols, lines
 
     def _tiny_numbers(self, indices: list[int], offset: int, decimal: str,
                       stop: int) -> tuple[str, ...]:
@@ -548,7 +535,7 @@ class Block:
         data = self.text.data
         end = data.find(b"\n", self.start, self.stop)
         first = data[self.start:self.stop if end < 0 else end]
-        blank = [0] if not first.strip(_BLANKS.encode()) else []
+        blank = [0] if not first.strip(BLANKS.encode()) else []
         pos, count = self.start, 0
         for m in _BLANK_LINE.finditer(data, self.start, self.stop):
             count += newlines(data, pos, m.start())
@@ -571,8 +558,8 @@ class Block:
                 continue
             fields = self._split(txt)
             for i in indices:
-                tok = fields[i + offset].strip(_BLANKS) if i + offset < len(fields) else ""
-                if "." in tok and not _THOUSANDS_DOT.match(tok):
+                tok = fields[i + offset].strip(BLANKS) if i + offset < len(fields) else ""
+                if "." in tok and not THOUSANDS_DOT.match(tok):
                     raise self.text.error(
                         "mixed decimal marks: a decimal point in a file whose numbers use a "
                         "decimal comma and '.' as thousands separator",
@@ -586,7 +573,7 @@ class Block:
         Returns without raising when every non-blank line is valid.
         """
         offset = 1 if self.skip_first_field else 0
-        pattern = _FLOAT_POINT if decimal == "." else _FLOAT_COMMA
+        pattern = FLOAT_POINT if decimal == "." else FLOAT_COMMA
         missing_lines: list[int] = []
         first_missing = None
         expected_fields = None
@@ -616,23 +603,23 @@ class Block:
                     line=lineno, found=txt[:80], expected=f"{expected_fields} fields per row",
                 )
             for i in indices:
-                tok = fields[i + offset].strip(_BLANKS)
-                if tok in _MISSING:
+                tok = fields[i + offset].strip(BLANKS)
+                if tok in MISSING:
                     if nan_policy == "omit":
                         continue
                     missing_lines.append(lineno)
                     if first_missing is None:
                         first_missing = (lineno, i, tok)
                     break
-                if _INF.match(tok):
+                if INF.match(tok):
                     raise self.text.error(
                         "infinite value", line=lineno, column=self.names[i],
                         column_index=i + 1 + offset, found=tok, expected="a finite number",
                     )
-                if thousands and _THOUSANDS_DOT.match(tok):
+                if thousands and THOUSANDS_DOT.match(tok):
                     continue
                 if not pattern.match(tok):
-                    other = _FLOAT_COMMA if decimal == "." else _FLOAT_POINT
+                    other = FLOAT_COMMA if decimal == "." else FLOAT_POINT
                     if other.match(tok):
                         msg = (
                             f"mixed decimal marks: '{tok}' uses "
@@ -674,99 +661,3 @@ class Block:
                                expected="delimited numbers")
 
 
-_COMMA_FLOAT = re.compile(r"^[+-]?\d+,\d+(?:[eE][+-]?\d+)?$", re.ASCII)
-
-
-@dataclass
-class ArrayBlock:
-    """A table whose cells are already Python values (Excel sheets, JSON rows).
-
-    ``where`` names the place for messages (``file.xls[Sheet]``, ``file.json#/Results/...``);
-    ``rows`` are the 1-based row numbers shown in messages (Excel rows, JSON row indices).
-    Cells may be numbers, numeric strings (Excel "General" cells, BAD_INPUTS.md F11), missing
-    (None or empty) or anything else, which is an error.
-    """
-
-    where: str
-    names: list[str]
-    cells: list[list]
-    rows: np.ndarray
-    header_line: int | None = None
-    first_line: int = 1
-    delimiter: str | None = None
-    drop_lines: dict[int, str] = field(default_factory=dict)
-    text: None = None
-
-    def number_format(self) -> tuple[str, str | None]:
-        return ".", None
-
-    def _line_numbers(self, n: int, n_lines: int | None = None) -> np.ndarray:
-        """1-based file line of each of the ``n`` parsed rows (blank lines are skipped)."""
-        return self.rows[:n]
-
-    def _error(self, message: str, **kw) -> LoaderError:
-        return LoaderError(self.where, message, **kw)
-
-    def read(self, indices: list[int], nan_policy: str = "raise") -> ParsedBlock:
-        """Convert the columns ``indices`` to float64; same policies as :meth:`Block.read`."""
-        if not len(self.rows):
-            raise self._error("no data rows", line=self.first_line, expected="a data row")
-        cols: dict[int, np.ndarray] = {}
-        missing = np.zeros(len(self.rows), dtype=bool)
-        for i in indices:
-            out = np.empty(len(self.rows))
-            for k, v in enumerate(self.cells[i]):
-                out[k] = self._number(v, i, k, nan_policy)
-            cols[i] = out
-            missing |= np.isnan(out)
-        lines = self.rows.copy()
-        dropped = [(int(r), "missing value") for r in lines[missing]]
-        marked = np.isin(lines, np.fromiter(self.drop_lines, dtype=np.int64)) if self.drop_lines \
-            else np.zeros(len(lines), dtype=bool)
-        dropped += [(int(r), self.drop_lines[int(r)]) for r in lines[marked]]
-        keep = ~(missing | marked)
-        if not keep.any():
-            raise self._error("no data rows left after dropping rows with missing values",
-                              line=self.first_line)
-        return ParsedBlock({i: c[keep] for i, c in cols.items()}, lines[keep],
-                           tuple(sorted(dropped)))
-
-    def _number(self, v, i: int, k: int, nan_policy: str) -> float:
-        if isinstance(v, bool):
-            raise self._error("a boolean in a numeric column", line=int(self.rows[k]),
-                              column=self.names[i], column_index=i + 1, found=v,
-                              expected="a number")
-        if isinstance(v, int | float):
-            try:
-                x = float(v)
-            except OverflowError:  # an integer beyond the float range (JSON has no limit)
-                x = float("inf")
-            if np.isinf(x):
-                raise self._error("infinite value", line=int(self.rows[k]), column=self.names[i],
-                                  column_index=i + 1, found=v, expected="a finite number")
-            if np.isnan(x):
-                return self._missing(i, k, "NaN", nan_policy)
-            return x
-        s = "" if v is None else str(v).strip(_BLANKS)
-        if s in _MISSING:
-            return self._missing(i, k, s, nan_policy)
-        if _FLOAT_POINT.match(s) or _COMMA_FLOAT.match(s):
-            x = float(s.replace(",", "."))
-            if np.isinf(x):  # a numeric text beyond the float range, such as '1e309'
-                raise self._error("number beyond the largest double", line=int(self.rows[k]),
-                                  column=self.names[i], column_index=i + 1, found=s,
-                                  expected="a finite number")
-            return x
-        raise self._error("not a number", line=int(self.rows[k]), column=self.names[i],
-                          column_index=i + 1, found=s, expected="a number")
-
-    def _missing(self, i: int, k: int, token: str, nan_policy: str) -> float:
-        if nan_policy == "omit":
-            return np.nan
-        raise self._error("missing value; pass nan_policy='omit' to drop such rows",
-                          line=int(self.rows[k]), column=self.names[i], column_index=i + 1,
-                          found=token, expected="a number")
-
-    def read_labels(self, indices: list[int]) -> dict[int, list[str]]:
-        """Text columns as stripped strings."""
-        return {i: ["" if v is None else str(v).strip() for v in self.cells[i]] for i in indices}
