@@ -12,7 +12,7 @@ Targets (issue 11 §3): 10,000 draws per temperature well under a second.
 The coupled mode (``--annealing coupled``, the card with data/plga-annealed's three states) is
 timed beside it: there each draw is an integration along X(t), not a rescaling. Its error is
 that of the card's own coupled time against the scalar solver
-:meth:`~plgafit.healing.annealing.AnnealedMaterial.time_at` (kinks cut exactly).
+:meth:`~plgafit.healing.material.annealing.AnnealedMaterial.time_at` (kinks cut exactly).
 
 Run: ``python benchmarks/healing_bands.py [--quick]``.
 """
@@ -29,9 +29,9 @@ from _timing import best_of
 from plgafit.constants import ZERO_CELSIUS
 from plgafit.errors import PlgafitWarning
 from plgafit.healing import TemperatureHistory
-from plgafit.healing.annealing import AnnealedMaterial
-from plgafit.healing.bands import coupled_time_bands, healing_time_bands
-from plgafit.healing.uncertainty import CoupledUncertainty
+from plgafit.healing.material.annealing import AnnealedMaterial
+from plgafit.healing.uncertainty.bands import coupled_time_bands, healing_time_bands
+from plgafit.healing.uncertainty.inputs import CoupledUncertainty
 from plgafit.pipeline import Anneal, characterize
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -20,7 +20,8 @@ import math
 import time
 from pathlib import Path
 
-from plgafit.healing import bounded, film, linear
+from plgafit.healing.levels import bounded, film
+from plgafit.healing.levels import small_slope as linear
 
 A0, B0, H0 = 5.0 / 14.0, 1.0, 25.0 / 7.0
 WALLS = (10.0, 20.0, 40.0)

@@ -21,7 +21,8 @@ import time
 
 import numpy as np
 
-from plgafit.healing import FlowLaw, PoreGeometry, TemperatureHistory, heal, linear
+from plgafit.healing import FlowLaw, PoreGeometry, TemperatureHistory, heal
+from plgafit.healing.levels import small_slope as linear
 
 
 def best(fn, repeat=20):

@@ -33,7 +33,9 @@ from pathlib import Path
 import numpy as np
 
 from plgafit.atomic import write_bytes_atomic, write_text_atomic
-from plgafit.healing import bounded, film, linear, table
+from plgafit.healing.levels import bounded, film
+from plgafit.healing.levels import master_curves as table
+from plgafit.healing.levels import small_slope as linear
 
 log = logging.getLogger("healing_work_precision")
 HERE = Path(__file__).resolve().parent

@@ -24,7 +24,7 @@ from _timing import best_of
 from plgafit.constants import ZERO_CELSIUS
 from plgafit.errors import PlgafitWarning
 from plgafit.healing import FlowLaw, TemperatureHistory
-from plgafit.healing.population import LEVEL_NAMES, PorePopulation, reduced_times
+from plgafit.healing.process.population import LEVEL_NAMES, PorePopulation, reduced_times
 from plgafit.pipeline import characterize
 
 ROOT = Path(__file__).resolve().parents[1]

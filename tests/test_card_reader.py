@@ -33,7 +33,7 @@ def test_a_card_without_what_healing_needs_lists_every_missing_pointer(card):
 def test_an_annealed_states_missing_pointer_names_the_state(card):
     bad = copy.deepcopy(card)
     del bad["annealed"][1]["viscoelastic"]["E_r"]
-    from plgafit.healing.annealing import AnnealedMaterial
+    from plgafit.healing.material.annealing import AnnealedMaterial
 
     with pytest.raises(CardError, match="lacks /annealed/1/viscoelastic/E_r:"):
         AnnealedMaterial.from_card(bad)

@@ -71,7 +71,7 @@ def test_the_shared_vocabulary_is_every_registry():
     from plgafit import vocabulary
     from plgafit.export import FORMATS as EXPORTS
     from plgafit.healing import DATUMS, LEVELS
-    from plgafit.healing.linear import BASES
+    from plgafit.healing.levels.small_slope import BASES
     from plgafit.io import FORMATS
     from plgafit.types import KINDS
 

@@ -101,7 +101,7 @@ def test_healing_times_are_the_integrators_with_bands_around_them(made):
     import pandas as pd
 
     from plgafit.healing import FlowLaw, PoreGeometry, TemperatureHistory, heal
-    from plgafit.healing.annealing import AnnealedMaterial
+    from plgafit.healing.material.annealing import AnnealedMaterial
     from plgafit.pipeline import REFERENCE_PORE
 
     card, out = made

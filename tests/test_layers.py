@@ -87,8 +87,8 @@ def test_the_cli_reaches_healing_only_through_the_pipeline_and_public_types(path
 
 def test_the_cli_rule_catches_an_import_of_a_healing_module(tmp_path):
     planted = tmp_path / "verb.py"
-    planted.write_text("def cmd():\n    from plgafit.healing.bands import healing_time_bands\n")
-    assert [m for _, m in _imports(planted)] == ["plgafit.healing.bands"]
+    planted.write_text("def cmd():\n    from plgafit.healing.uncertainty.bands import bands\n")
+    assert [m for _, m in _imports(planted)] == ["plgafit.healing.uncertainty.bands"]
 
 
 # Sizes a reader can hold (issue 19): no function body over 120 lines (its docstring aside), no
@@ -181,7 +181,7 @@ EQUATION_EXCEPTIONS = {
     ("export/verify.py", "Eq. 14 over C1: X = 1 - e^(-integral A dt)"):
         "φ1(x) = (1 − e^−x)/x of the exponential integrator that checks a Prony series, "
         "not the solvent",
-    ("healing/linear.py", "Eq. 14 over C1: X = 1 - e^(-integral A dt)"):
+    ("healing/levels/small_slope.py", "Eq. 14 over C1: X = 1 - e^(-integral A dt)"):
         "1 − e^−4kH of the finite-film mode of the small-slope level, not the solvent",
 }
 

@@ -70,7 +70,7 @@ def test_card_batch_writes_a_card_per_sample_and_a_bad_one_stops_nothing(tmp_pat
 
 
 def test_a_grid_file_is_checked_with_its_file_and_key(tmp_path):
-    from plgafit.healing.tablebuild import Grid
+    from plgafit.healing.levels.table_build import Grid
 
     p = tmp_path / "grid.json"
     p.write_text('{"aspect": [1.0, 1.5], "thickness": [6, 9], "resolution": {"n": 12}}',
@@ -87,8 +87,8 @@ def test_a_grid_file_is_checked_with_its_file_and_key(tmp_path):
 
 @pytest.mark.slow
 def test_a_rebuilt_slice_of_the_shipped_table_reproduces_it_on_a_local_cluster(tmp_path):
-    from plgafit.healing import table
-    from plgafit.healing.tablebuild import Grid, build_table
+    from plgafit.healing.levels import master_curves as table
+    from plgafit.healing.levels.table_build import Grid, build_table
 
     shipped = table.load()
     grid = Grid(aspect=(1.0, 1.5), thickness=(6.0, 9.0), fractions=tuple(shipped.fractions),
@@ -109,8 +109,8 @@ def test_a_rebuilt_slice_of_the_shipped_table_reproduces_it_on_a_local_cluster(t
 @pytest.mark.slow
 def test_the_cluster_gives_the_in_process_table_and_an_interrupted_build_resumes(tmp_path,
                                                                                  monkeypatch):
-    from plgafit.healing import tablebuild
-    from plgafit.healing.tablebuild import Grid, build_table
+    from plgafit.healing.levels import table_build as tablebuild
+    from plgafit.healing.levels.table_build import Grid, build_table
 
     grid = Grid(aspect=(1.0, 2.0), thickness=(4.0, 8.0), n=FAST["n"], rtol=FAST["rtol"])
     with cluster(workers=2) as client:
@@ -179,8 +179,8 @@ def test_a_worker_killed_during_a_run_loses_no_finished_result(tmp_path):
 
 
 def test_the_shipped_grid_file_is_the_grid_of_the_shipped_table():
-    from plgafit.healing import table
-    from plgafit.healing.tablebuild import Grid
+    from plgafit.healing.levels import master_curves as table
+    from plgafit.healing.levels.table_build import Grid
 
     g = Grid.read(Path(__file__).resolve().parents[1] / "scripts" / "master_curves_grid.json")
     t = table.load()
@@ -235,7 +235,7 @@ def test_the_nonlinear_level_over_a_population_outside_the_table_runs_on_the_clu
     nonlinear=True each distinct shape is one nonlinear run (on the cluster), the same numbers
     as heal() on that pore alone, and identical to the in-process run."""
     from plgafit.healing import FlowLaw, PoreGeometry, TemperatureHistory, heal
-    from plgafit.healing.population import PorePopulation, pore_levels
+    from plgafit.healing.process.population import PorePopulation, pore_levels
 
     # a0/b0 = 3 in films of 30 and 40 b0: deeper than the table's 20 b0, where the wide pore
     # still feels its film (over the 1 % tolerance); two pores share the first shape

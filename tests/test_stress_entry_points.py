@@ -216,7 +216,7 @@ def _checkpoints():
 
 
 def test_table_build_grids_and_checkpoints(tmp_path, capsys, monkeypatch):
-    from plgafit.healing import tablebuild
+    from plgafit.healing.levels import table_build as tablebuild
 
     # a grid or a checkpoint that passes would start nonlinear runs: replaced by a closed form
     monkeypatch.setattr(tablebuild, "run_case", lambda task: {
@@ -245,7 +245,7 @@ API_VALUES = [np.nan, np.inf, -1.0, 0.0, 1e-300, 1e300, "no", None, [[1e-6, 2e-6
 def test_populations_api_extremes():
     from plgafit.errors import PlgafitError
     from plgafit.healing import FlowLaw, TemperatureHistory
-    from plgafit.healing.population import PorePopulation, heal_population
+    from plgafit.healing.process.population import PorePopulation, heal_population
 
     base = dict(a0=[2.5e-6, 3e-6], b0=[7e-6, 7e-6], H0=25e-6, weight=[1.0, 2.0], void=False,
                 particle=False)

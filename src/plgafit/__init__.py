@@ -56,7 +56,7 @@ _LAZY = {
     "PoreGeometry": "plgafit.healing",
     "FlowLaw": "plgafit.healing",
     "TemperatureHistory": "plgafit.healing",
-    "healing_time_bands": "plgafit.healing.bands",
+    "healing_time_bands": "plgafit.healing.uncertainty.bands",
     "generate_dataset": "plgafit.synth",
     "PlgafitError": "plgafit.errors",
     "LoaderError": "plgafit.errors",

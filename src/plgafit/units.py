@@ -205,7 +205,8 @@ def parse_length(text: str, option: str, power: int = 1) -> float:
     The unit is required (a bare 25 is not 25 m): nm, um (µm), mm, cm or m; a volume takes the
     cube, written um3, um^3 or µm³. Only the grammar is checked here: the plausible lengths are
     the rule of the types that hold them (:class:`plgafit.healing.PoreGeometry`,
-    :class:`plgafit.healing.population.PorePopulation`), the same for the CLI and the library.
+    :class:`plgafit.healing.process.population.PorePopulation`), the same for the CLI and the
+    library.
 
     Raises
     ------

@@ -8,7 +8,7 @@ fitters or numpy; each layer takes its list from here and a test checks that eve
 from __future__ import annotations
 
 __all__ = ["BASES", "DATUMS", "EXPORT_FORMATS", "FILE_FORMATS", "FIT_KINDS", "HEALING_LEVELS",
-           "KIND_NAMES"]
+           "KIND_NAMES", "LEVEL_MODULES"]
 
 #: The five measurement kinds (:data:`plgafit.types.KINDS`).
 KIND_NAMES = ("stress_relaxation", "dma_temperature_sweep", "dma_frequency_sweep",
@@ -21,13 +21,17 @@ FILE_FORMATS = ("trios_lims", "trios_text", "trios_csv", "trios_json", "trios_ex
 #: Prony-series export formats (:data:`plgafit.export.FORMATS`).
 EXPORT_FORMATS = ("abaqus", "ansys", "lsdyna", "csv", "json")
 
+#: The healing levels and the module of :mod:`plgafit.healing.levels` that holds each, in the
+#: order ``level="auto"`` tries them (cheapest first): the one registry of the levels.
+LEVEL_MODULES = {"linear": "small_slope", "table": "master_curves", "thinfilm": "thinfilm",
+                 "nonlinear": "nonlinear", "sphere": "sphere"}
 #: Healing levels (:func:`plgafit.healing.heal`).
-HEALING_LEVELS = ("auto", "sphere", "linear", "nonlinear", "table", "thinfilm")
+HEALING_LEVELS = ("auto", *LEVEL_MODULES)
 
 #: Depth datums of the bounded healing levels (:mod:`plgafit.healing`).
 DATUMS = ("initial", "wall")
-#: Annealing modes of ``plgafit heal --annealing`` (:mod:`plgafit.healing.annealing`): the card
-#: as measured, its last annealed state, or the properties following the solvent lost.
+#: Annealing modes of ``plgafit heal --annealing`` (:mod:`plgafit.healing.material.annealing`):
+#: the card as measured, its last annealed state, or the properties following the solvent lost.
 ANNEALING_MODES = ("none", "full", "coupled")
 
 #: Film-substrate conditions of the healing levels.

@@ -16,7 +16,7 @@ import pytest
 from plgafit.constants import ZERO_CELSIUS
 from plgafit.errors import CardError, ExtrapolationWarning, UsageError
 from plgafit.healing import TemperatureHistory
-from plgafit.healing.annealing import SolventKinetics
+from plgafit.healing.material.annealing import SolventKinetics
 from tests.conftest import EXAMPLE
 
 R = 8.314462618
@@ -108,7 +108,7 @@ def annealed_card(annealed_example):
 
 @pytest.fixture(scope="module")
 def material(annealed_card):
-    from plgafit.healing.annealing import AnnealedMaterial
+    from plgafit.healing.material.annealing import AnnealedMaterial
 
     return AnnealedMaterial.from_card(annealed_card)
 
@@ -228,7 +228,7 @@ def test_bands_of_the_fully_annealed_state_come_from_its_own_uncertainties(annea
     from plgafit.card import write_card
     from plgafit.cli import main
     from plgafit.healing import FlowLaw
-    from plgafit.healing.bands import healing_time_bands
+    from plgafit.healing.uncertainty.bands import healing_time_bands
 
     path = tmp_path / "card.json"
     write_card(annealed_card, path)
@@ -256,7 +256,7 @@ def test_bands_of_the_fully_annealed_state_come_from_its_own_uncertainties(annea
 
 def _card_of_draw(card: dict, model, row: np.ndarray) -> dict:
     """The card with every uncertain quantity set to one parameter row of
-    :class:`~plgafit.healing.uncertainty.CoupledUncertainty` (the inverse of its layout)."""
+    :class:`~plgafit.healing.uncertainty.inputs.CoupledUncertainty` (the inverse of its layout)."""
     import copy
 
     c = copy.deepcopy(card)
@@ -284,8 +284,8 @@ def test_coupled_times_of_any_draw_are_the_scalar_coupled_solution(annealed_card
     """The vectorised quadrature of the bands against AnnealedMaterial.time_at (Brent's method
     on pieces cut exactly at every kink) for the card's values and for drawn materials, whose
     states' order in X and solvent rate differ from the card's."""
-    from plgafit.healing.annealing import AnnealedMaterial
-    from plgafit.healing.uncertainty import CoupledUncertainty
+    from plgafit.healing.material.annealing import AnnealedMaterial
+    from plgafit.healing.uncertainty.inputs import CoupledUncertainty
 
     model = CoupledUncertainty.from_card(annealed_card)
     rows = np.vstack([model.mean, model.draws(6, np.random.default_rng(3))])
@@ -310,7 +310,7 @@ def test_coupled_times_of_any_draw_are_the_scalar_coupled_solution(annealed_card
 def test_coupled_monte_carlo_and_linear_bands_agree_for_small_normal_inputs(annealed_card):
     import copy
 
-    from plgafit.healing.bands import coupled_time_bands
+    from plgafit.healing.uncertainty.bands import coupled_time_bands
 
     c = copy.deepcopy(annealed_card)
     for sec in [c, *c["annealed"]]:
@@ -346,7 +346,7 @@ def test_coupled_monte_carlo_and_linear_bands_agree_for_small_normal_inputs(anne
 
 
 def test_coupled_bands_of_the_shipped_card_bracket_the_coupled_time(material, annealed_card):
-    from plgafit.healing.bands import coupled_time_bands
+    from plgafit.healing.uncertainty.bands import coupled_time_bands
 
     xi = [_xi85(2.5e-6)]
     with warnings.catch_warnings():

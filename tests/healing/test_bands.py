@@ -16,8 +16,8 @@ import pytest
 
 from plgafit.constants import ZERO_CELSIUS
 from plgafit.errors import UsageError
-from plgafit.healing.bands import healing_time_bands
-from plgafit.healing.uncertainty import MaterialUncertainty
+from plgafit.healing.uncertainty.bands import healing_time_bands
+from plgafit.healing.uncertainty.inputs import MaterialUncertainty
 
 T_LAB = ZERO_CELSIUS + np.arange(40.0, 71.0, 5.0)
 
@@ -208,7 +208,7 @@ def test_an_exactly_known_quantity_gives_a_band_from_the_others(card):
 
 def test_a_hold_as_a_history_gives_the_isothermal_bands(card):
     from plgafit.healing import TemperatureHistory
-    from plgafit.healing.bands import history_time_bands
+    from plgafit.healing.uncertainty.bands import history_time_bands
 
     T = ZERO_CELSIUS + 50.0
     iso = healing_time_bands(card, [1.0, 2.0], [T], n=5_000, seed=4)
@@ -231,7 +231,7 @@ def test_the_first_order_band_along_a_history_is_the_finite_difference_of_the_ti
     # Independent reference: perturb each card value, solve the time with the deterministic
     # TemperatureHistory.time_at, and form ∂ ln t/∂p by central differences; σ = √(gᵀΣg)
     from plgafit.healing import FlowLaw
-    from plgafit.healing.bands import _linear_along, _pieces
+    from plgafit.healing.uncertainty.bands import _linear_along, _pieces
 
     history = _step_history()
     mu = MaterialUncertainty.from_card(card)
@@ -267,7 +267,7 @@ def test_the_first_order_band_along_a_history_is_the_finite_difference_of_the_ti
 @pytest.mark.slow  # a statistical study: Monte Carlo bands against first order
 def test_monte_carlo_and_linear_agree_along_a_history_for_small_normal_inputs(card):
     from plgafit.healing import FlowLaw
-    from plgafit.healing.bands import history_time_bands
+    from plgafit.healing.uncertainty.bands import history_time_bands
 
     c = _normal_small(card, scale=0.5)
     history = _step_history()

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from plgafit.errors import HealingError, UsageError
-from plgafit.healing import linear
-from plgafit.healing.bounded import depth_ratio_bounded, healing_times_bounded, wall_effect
+from plgafit.healing.levels import small_slope as linear
+from plgafit.healing.levels.bounded import depth_ratio_bounded, healing_times_bounded, wall_effect
 
 
 def test_far_wall_converges_to_the_unbounded_film():

@@ -2,7 +2,8 @@
 
 The design is checked by a direct forward run at its answer: fresh draws of the card's
 uncertain material, each turned back into a card and a flow law, each population healed by
-:func:`plgafit.healing.population.heal_population` along the hold, and the share sealed counted.
+:func:`plgafit.healing.process.population.heal_population` along the hold, and the share sealed
+counted.
 """
 
 from __future__ import annotations
@@ -19,9 +20,9 @@ import pytest
 from plgafit.constants import ZERO_CELSIUS
 from plgafit.errors import PlgafitWarning, UsageError
 from plgafit.healing import FlowLaw, TemperatureHistory
-from plgafit.healing.design import design_process
-from plgafit.healing.population import PorePopulation, heal_population
-from plgafit.healing.uncertainty import MaterialUncertainty
+from plgafit.healing.process.design import design_process
+from plgafit.healing.process.population import PorePopulation, heal_population
+from plgafit.healing.uncertainty.inputs import MaterialUncertainty
 
 #: The paper's Fig. 9 pore (V0 = 91.6 µm³, a0/b0 = 2.5/7) with a 30 % spread in size.
 POP = PorePopulation.lognormal(2.5e-6, 1.3, aspect=2.5 / 7, H0=25e-6, n=2000, seed=None)
@@ -146,7 +147,7 @@ def test_grouping_pores_into_classes_makes_the_design_late_by_at_most_the_class_
         card, monkeypatch):
     # issue 18 §3: 1e6 measured pores asked for a (draws, pores) array of 3.7 GiB; beyond
     # MAX_CLASSES the pores are grouped by ξ, each class at its slowest pore
-    from plgafit.healing import design as dmod
+    from plgafit.healing.process import design as dmod
 
     kw = {"temperatures": TEMPS[:4], "draws": 400, "seed": 3}
     exact = design_process(card, POP, **kw)

@@ -19,8 +19,8 @@ import pytest
 from plgafit.cli import main
 from plgafit.constants import ZERO_CELSIUS
 from plgafit.errors import HealingError, UsageError
-from plgafit.healing.bands import MAX_EXACT_SHARE, assume_stderrs, healing_time_bands
-from plgafit.healing.uncertainty import MaterialUncertainty
+from plgafit.healing.uncertainty.bands import MAX_EXACT_SHARE, assume_stderrs, healing_time_bands
+from plgafit.healing.uncertainty.inputs import MaterialUncertainty
 
 T_LAB = ZERO_CELSIUS + np.array([40.0, 50.0, 60.0])
 

@@ -1,4 +1,4 @@
-"""The nonlinear level (plgafit.healing.film) against exact and independent results.
+"""The nonlinear level (plgafit.healing.levels.film) against exact and independent results.
 
 - the ring kernels in closed form against direct azimuthal quadrature;
 - a small-amplitude J0(kr) surface mode against the linear decay rate s = (γk/2η) F(kH) of
@@ -17,9 +17,10 @@ import pytest
 from scipy.special import j0, jn_zeros
 
 from plgafit.errors import HealingError, PlgafitError, UsageError
-from plgafit.healing import bounded, film, linear
-from plgafit.healing._ring import ring_kernels
-from plgafit.healing.void import ring_moments
+from plgafit.healing.levels import bounded, film
+from plgafit.healing.levels import small_slope as linear
+from plgafit.healing.levels._ring import ring_kernels
+from tests.healing.void_reference import ring_moments
 
 
 def test_ring_kernels_match_azimuthal_quadrature():

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from plgafit.errors import UsageError
-from plgafit.healing import film
+from plgafit.healing.levels import film
 
 
 @pytest.mark.slow

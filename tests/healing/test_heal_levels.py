@@ -16,7 +16,9 @@ import pytest
 from scipy.integrate import quad, trapezoid
 
 from plgafit.errors import FitError, HealingError, PlgafitError
-from plgafit.healing import FlowLaw, PoreGeometry, TemperatureHistory, film, heal, table
+from plgafit.healing import FlowLaw, PoreGeometry, TemperatureHistory, heal
+from plgafit.healing.levels import film
+from plgafit.healing.levels import master_curves as table
 
 FIG9 = PoreGeometry(a0=2.5e-6, b0=7e-6, H0=25e-6)   # a0/b0 = 2.5/7, H0/b0 = 25/7
 

@@ -304,7 +304,7 @@ def test_heal_from_the_material_card(example):
 def test_finite_viscous_sphere_law():
     from scipy.integrate import solve_ivp
 
-    from plgafit.healing.sphere import finite_void_rate, finite_void_xi
+    from plgafit.healing.levels.sphere import finite_void_rate, finite_void_xi
 
     # R0 → ∞ is Eq. 7: da/dξ = −1/2, closing at ξ = 2 a0. At R0 = 1e4 a0 the rate differs by
     # a/R ≤ 1e-4, so the closing time agrees with Eq. 7 to 1e-4.

@@ -8,7 +8,7 @@ import pytest
 
 from plgafit.errors import UsageError
 from plgafit.healing import FlowLaw, PoreGeometry, TemperatureHistory
-from plgafit.healing.population import PorePopulation, heal_population
+from plgafit.healing.process.population import PorePopulation, heal_population
 
 UM = 1e-6
 
@@ -89,7 +89,7 @@ def test_V15_pores_outside_the_plausible_lengths_or_of_the_wrong_shape_are_refus
 
 
 def test_V15_bands_refuse_a_nan_or_2d_temperature_and_a_negative_reduced_time(example):
-    from plgafit.healing.bands import healing_time_bands
+    from plgafit.healing.uncertainty.bands import healing_time_bands
 
     card = example.card()
     # T = NaN came back as NaN bands; 2-D T a broadcast error; ξ < 0 a NaN with a warning

@@ -1,4 +1,4 @@
-"""Small-slope theory of a healing surface pore (plgafit.healing.linear, .profiles and
+"""Small-slope theory of a healing surface pore (plgafit.healing.levels.small_slope, .profiles and
 .viscoelastic; PHYSICS.md §3).
 
 Reference values come from exact results (the deep-film half-ellipsoid D = 1 − p arctan(1/p)),
@@ -19,9 +19,9 @@ from scipy import integrate, optimize, special
 
 from plgafit.constants import R
 from plgafit.errors import HealingError, UsageError
-from plgafit.healing import linear as L
-from plgafit.healing import profiles
-from plgafit.healing import viscoelastic as VE
+from plgafit.healing.levels import correspondence as VE
+from plgafit.healing.levels import profiles
+from plgafit.healing.levels import small_slope as L
 from plgafit.models.prony import PronySeries
 
 

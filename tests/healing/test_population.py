@@ -15,8 +15,9 @@ import pytest
 
 from plgafit.constants import ZERO_CELSIUS
 from plgafit.errors import LoaderError, PlgafitWarning, UsageError
-from plgafit.healing import FlowLaw, PoreGeometry, TemperatureHistory, heal, linear
-from plgafit.healing.population import (
+from plgafit.healing import FlowLaw, PoreGeometry, TemperatureHistory, heal
+from plgafit.healing.levels import small_slope as linear
+from plgafit.healing.process.population import (
     ASPECT_MIN,
     PorePopulation,
     heal_population,
@@ -177,7 +178,7 @@ def test_measured_pores_are_read_with_units_counts_and_a_line_for_every_error(tm
 
 
 def test_thin_films_take_the_thin_film_level_once_per_distinct_geometry():
-    from plgafit.healing.population import THIN_RUNS_MAX
+    from plgafit.healing.process.population import THIN_RUNS_MAX
 
     # two films of different thickness with the same shape: one run serves both (ξ ∝ H0)
     a = np.array([10e-6, 20e-6, 10e-6])

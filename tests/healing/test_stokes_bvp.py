@@ -23,7 +23,7 @@ import pytest
 from scipy.linalg import expm
 from scipy.special import j0, j1
 
-from plgafit.healing.linear import BASES, growth_factor
+from plgafit.healing.levels.small_slope import BASES, growth_factor
 
 KH = np.geomspace(1e-3, 50.0, 61)
 

@@ -12,8 +12,8 @@ import pytest
 
 from plgafit.cli import main
 from plgafit.errors import LoaderError, OutputError
-from plgafit.healing import tablebuild
-from plgafit.healing.tablebuild import Grid, build_table
+from plgafit.healing.levels import table_build as tablebuild
+from plgafit.healing.levels.table_build import Grid, build_table
 
 GRID = Grid(aspect=(1.0, 2.0), thickness=(4.0, 8.0), fractions=(0.5, 0.85), n=12, rtol=2e-3)
 

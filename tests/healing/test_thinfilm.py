@@ -12,7 +12,9 @@ import numpy as np
 import pytest
 
 from plgafit.errors import UsageError
-from plgafit.healing import FlowLaw, PoreGeometry, TemperatureHistory, heal, linear, thinfilm
+from plgafit.healing import FlowLaw, PoreGeometry, TemperatureHistory, heal
+from plgafit.healing.levels import small_slope as linear
+from plgafit.healing.levels import thinfilm
 
 UNIT = FlowLaw(gamma_over_eta=1.0)            # γ/μ = 1 m/s: time is the reduced time ξ
 ISO = TemperatureHistory.isothermal(300.0)

@@ -3,8 +3,8 @@
 The integrator's viscous levels use the shear viscosity μ = ∫ G dt = (E_s τ_1 + E_r τ_m)/3 of
 the card's own groups. An FE code fed the exported Prony series with ν → 1/2 computes the same
 μ, plus the elastic response that a viscous level leaves out. The viscoelastic
-(correspondence) path of the small-slope theory (plgafit.healing.viscoelastic) is that FE code
-here: it takes the exported series, read back from the ABAQUS file, and nothing else.
+(correspondence) path of the small-slope theory (plgafit.healing.levels.correspondence) is that
+FE code here: it takes the exported series, read back from the ABAQUS file, and nothing else.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from plgafit.constants import ZERO_CELSIUS
 from plgafit.errors import PlgafitWarning
 from plgafit.export import read, write
 from plgafit.healing import FlowLaw, PoreGeometry, TemperatureHistory, heal
-from plgafit.healing.viscoelastic import viscoelastic_healing_times
+from plgafit.healing.levels.correspondence import viscoelastic_healing_times
 from plgafit.pipeline import prony_at
 
 # The Fig. 9 pore (V0 = 91.6 µm³, a0/b0 = 2.5/7) on a 25 µm film (PHYSICS.md §5: H0 is ours)
@@ -135,7 +135,7 @@ def test_heal_cli_from_a_card_uses_mu_and_says_so(card, tmp_path, capsys):
     from plgafit.card import write_card
     from plgafit.cli import main
     from plgafit.constants import R
-    from plgafit.healing import table
+    from plgafit.healing.levels import master_curves as table
 
     path = tmp_path / "card.json"
     write_card(card, path)

@@ -1,8 +1,8 @@
 """The axisymmetric boundary-integral solver against exact Stokes solutions (PHYSICS.md §3).
 
 An internal spherical void in an unbounded Newtonian body shrinks at da/dξ = −1/2 exactly
-(paper Eq. 7, :mod:`plgafit.healing.sphere`); issue 4 asks the ``nonlinear`` level to reproduce
-it to 0.5 % down to a/a0 = 0.1. The solver is not told the answer: it solves the exterior
+(paper Eq. 7, :mod:`plgafit.healing.levels.sphere`); issue 4 asks the ``nonlinear`` level to
+reproduce it to 0.5 % down to a/a0 = 0.1. The solver is not told the answer: it solves the exterior
 Stokes problem with the capillary traction on a spectral generating curve at every step. The
 sphere's traction is uniform, so the single layer drops out of that check; the kernels are
 therefore also checked against the translating sphere (Stokes' solution) and the stresslet
@@ -13,8 +13,8 @@ times the measured errors (quoted in each test), far inside the 0.5 % target.
 import numpy as np
 import pytest
 
-from plgafit.healing import sphere
-from plgafit.healing.void import (
+from plgafit.healing.levels import sphere
+from tests.healing.void_reference import (
     curve_geometry,
     ring_moments,
     stokes_velocity,

@@ -85,7 +85,8 @@ def _assumed_stderr(text: str) -> tuple[str, float]:
     except ValueError:
         raise argparse.ArgumentTypeError(f"a relative standard error was expected after '=', "
                                          f"not {rel!r}") from None
-    return pointer.rstrip("/"), value   # its range: plgafit.healing.bands.assume_stderrs
+    # its range: plgafit.healing.uncertainty.bands.assume_stderrs
+    return pointer.rstrip("/"), value
 
 
 def _assume_option(parser) -> None:

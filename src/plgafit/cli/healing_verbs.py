@@ -206,7 +206,7 @@ def cmd_table(args) -> int:
     from plgafit.pipeline.prediction import build_table
 
     # a build takes minutes to hours: its progress lines show without -v
-    logging.getLogger("plgafit.healing.tablebuild").setLevel(logging.INFO)
+    logging.getLogger("plgafit.healing.levels.table_build").setLevel(logging.INFO)
     with cluster(args.workers, args.scheduler) as client:
         grid, data = build_table(args.grid, args.out, client=client)
     sys.stdout.write(f"wrote {args.out}: {len(grid.aspect)} x {len(grid.thickness)} runs, "

@@ -12,21 +12,22 @@ Levels (``level=``):
 ``sphere``
     The internal spherical void of Eq. 7, exact.
 ``linear``
-    Small-slope theory by Hankel transform (:mod:`plgafit.healing.linear`): exact as
-    b0/a0 → 0, for any initial profile (:mod:`plgafit.healing.profiles`); free-slip or no-slip
-    base; an unbounded film, whose far surface stays at H0. A viscoelastic film, given as a
-    Prony series, heals by the correspondence principle (:mod:`plgafit.healing.viscoelastic`).
+    Small-slope theory by Hankel transform (:mod:`plgafit.healing.levels.small_slope`): exact as
+    b0/a0 → 0, for any initial profile (:mod:`plgafit.healing.levels.profiles`); free-slip or
+    no-slip base; an unbounded film, whose far surface stays at H0. A viscoelastic film, given as a
+    Prony series, heals by the correspondence principle
+    (:mod:`plgafit.healing.levels.correspondence`).
 ``nonlinear``
     The full free-boundary problem by an axisymmetric boundary-integral method
-    (:mod:`plgafit.healing.film`): any slope for a0/b0 >= 0.3, free-slip substrate, free-slip
+    (:mod:`plgafit.healing.levels.film`): any slope for a0/b0 >= 0.3, free-slip substrate, free-slip
     wall at S0.
 ``table``
     Master curves precomputed with ``nonlinear`` and interpolated
-    (:mod:`plgafit.healing.table`).
+    (:mod:`plgafit.healing.levels.master_curves`).
 ``thinfilm``
     Long-wave theory of a wide pore in a thin film, a0/H0 >= 5
-    (:mod:`plgafit.healing.thinfilm`): a stretching sheet on a free-slip base, lubrication on a
-    no-slip one; any depth up to the film's.
+    (:mod:`plgafit.healing.levels.thinfilm`): a stretching sheet on a free-slip base, lubrication on
+    a no-slip one; any depth up to the film's.
 
 Depth datum (PHYSICS.md §5). With the wall at S0 the far surface sinks by V0/(π S0²) as the
 pore fills. The depth is measured on the axis from the initial free surface z = H0 by default
@@ -45,12 +46,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from plgafit.errors import HealingError, UsageError
-from plgafit.healing.history import (
-    ArrheniusViscosity,
-    FlowLaw,
-    ShearViscosity,
-    TemperatureHistory,
-)
+from plgafit.healing import levels
+from plgafit.healing.history import TemperatureHistory
+from plgafit.healing.material.flow import ArrheniusViscosity, FlowLaw, ShearViscosity
 from plgafit.vocabulary import DATUMS as VOCABULARY_DATUMS
 from plgafit.vocabulary import HEALING_LEVELS
 
@@ -172,34 +170,14 @@ class HealingResult:
         }
 
 
-def _linear_error(geometry: PoreGeometry) -> float:
-    """Estimated relative error of the small-slope level in the 50-85 % healing times.
-
-    Bounds the measured departures of the nonlinear level (wall at 10 a0, same datum):
-    +0.70 %/+0.85 % (t50/t85) at b0/a0 = 0.05, H0/b0 = 40, and +5.1 %/+3.3 % at b0/a0 = 0.05,
-    H0/b0 = 10, i.e. about 0.2 b0/a0 from the slope and 0.45 b0/H0 from the film thinning
-    under the pore.
-    """
-    return 0.2 * geometry.slope + 0.45 * geometry.b0 / geometry.H0
-
-
-#: The smallest error of the healing times the nonlinear level's finest measured resolution
-#: reaches (2.6e-4 at n = 24, rtol = 3e-5; :func:`plgafit.healing.film.resolution_for`).
-NONLINEAR_FINEST = 2.6e-4
-
-
-def _check_nonlinear_rtol(rtol: float) -> None:
-    if rtol < NONLINEAR_FINEST:
-        raise UsageError(f"a tolerance of {rtol:g} is below the {NONLINEAR_FINEST:g} that the "
-                         "nonlinear level's finest measured resolution reaches")
-
-
 def choose_level(geometry: PoreGeometry, level: str, rtol: float = 0.01,
                  datum: str = "initial", curves=None) -> tuple[str, str]:
-    """The level to use and why: ``auto`` takes the cheapest one whose error is below rtol.
+    """The level to use and why: ``auto`` takes the first level of the registry
+    (:mod:`plgafit.healing.levels`, cheapest first) that has the pore's base and datum and
+    whose estimated error is below ``rtol``, and says why it passed the others by.
 
-    The table holds the default datum only: ``datum="wall"`` moves ``auto`` to the nonlinear
-    level, and the linear level (an unbounded film) has no wall.
+    A level asked for by name must have the base and the datum, and a pore inside its domain;
+    the reason then states its estimated error for the pore.
     """
     if level not in LEVELS:
         raise UsageError(f"unknown level {level!r}; expected one of {', '.join(LEVELS)}")
@@ -207,117 +185,64 @@ def choose_level(geometry: PoreGeometry, level: str, rtol: float = 0.01,
         raise UsageError(f"unknown datum {datum!r}; expected one of {', '.join(DATUMS)}")
     if not (0 < rtol < 1):
         raise UsageError(f"the tolerance is a relative error in (0, 1), not {rtol!r}")
-    if datum == "wall":
-        if level in ("linear", "table", "sphere", "thinfilm"):
-            raise UsageError(f"datum='wall' is the nonlinear level's; the {level} level has "
-                             "none (the linear level is an unbounded film, the table holds "
-                             "the initial datum)")
-        if level == "auto":
-            if geometry.base != "free-slip":
-                raise UsageError("datum='wall' needs the nonlinear level, which has a "
-                                 "free-slip base only")
-            _check_nonlinear_rtol(rtol)
-            return "nonlinear", "depth from the surface at the wall: the nonlinear level"
     if level != "auto":
-        if level == "nonlinear" and geometry.base != "free-slip":
-            raise UsageError("the nonlinear level has a free-slip substrate only; "
-                             "level='linear' has the no-slip base")
-        if level == "nonlinear":
-            _check_nonlinear_rtol(rtol)
-        return level, _requested(geometry, level, rtol, curves)
-    lin = _linear_error(geometry)
-    if lin <= rtol or geometry.base != "free-slip":
-        why = (f"estimated small-slope error {lin:.2g} <= tolerance {rtol:g}" if lin <= rtol
-               else "no-slip base: only the small-slope level has it "
-                    f"(estimated error {lin:.2g})")
-        return "linear", why
-    from plgafit.healing import table
-
-    err = table.error_estimate(geometry, curves=curves)
-    if err is not None and err <= rtol:
-        return "table", (f"small-slope error {lin:.2g} > tolerance {rtol:g}; the master-curve "
-                         f"table covers a0/b0 = {1 / geometry.slope:.3g}, H0/b0 = "
-                         f"{geometry.H0 / geometry.b0:.3g} with error {err:.2g}")
-    from plgafit.healing import thinfilm
-
-    thin = thinfilm.error_estimate(geometry)
-    if thin is not None and thin <= rtol:
-        return "thinfilm", (f"small-slope error {lin:.2g} > tolerance {rtol:g}, outside the "
-                            f"table; a thin film (a0/H0 = {geometry.a0 / geometry.H0:.3g}): "
-                            f"long-wave theory with error {thin:.2g}")
-    why = "outside the table" if err is None else f"table error {err:.2g} > tolerance"
-    _check_nonlinear_rtol(rtol)
-    return "nonlinear", (f"small-slope error {lin:.2g} > tolerance {rtol:g}, {why}: "
-                         "the full free-boundary problem")
+        return level, _requested(levels.get(level), geometry, rtol, datum, curves)
+    passed = []
+    for name in levels.names():
+        lv = levels.get(name)
+        if not lv.auto or geometry.base not in lv.bases or datum not in lv.datums:
+            continue
+        err = lv.error_estimate(geometry, curves)
+        if err is not None and err <= rtol:
+            why = lv.accepted(geometry, err, rtol)
+            if datum != "initial":
+                why = f"depth from the surface at the wall: {why}"
+            return name, "; ".join([", ".join(passed), why] if passed else [why])
+        passed.append(lv.rejected(geometry, err, rtol))
+    return _fallback(geometry, rtol, datum, passed)
 
 
-def _requested(geometry: PoreGeometry, level: str, rtol: float, curves) -> str:
+def _fallback(geometry: PoreGeometry, rtol: float, datum: str, passed: list[str]):
+    """``auto`` when no level meets ``rtol``: the nonlinear level, the most accurate, refuses
+    a tolerance below its finest; a no-slip base has the small-slope level alone."""
+    from plgafit.healing.levels import nonlinear
+
+    if datum != "initial" and geometry.base != "free-slip":
+        raise UsageError(f"datum={datum!r} needs the nonlinear level, which has a free-slip "
+                         "base only")
+    if geometry.base != "free-slip":
+        err = levels.get("linear").error_estimate(geometry)
+        return "linear", ("no-slip base: only the small-slope level has it "
+                          f"(estimated error {err:.2g})")
+    nonlinear.check_rtol(rtol)
+    return "nonlinear", ", ".join(passed)
+
+
+def _requested(lv, geometry: PoreGeometry, rtol: float, datum: str, curves) -> str:
     """Why a level asked for by name runs, with its estimated error for this pore (said to
-    exceed ``rtol`` where it does, where ``auto`` would not take it); the thinfilm and table
-    levels are refused outside their domains."""
-    if level == "thinfilm":
-        from plgafit.healing import thinfilm
+    exceed ``rtol`` where it does, where ``auto`` would not take it); a level without the
+    pore's base or datum, or with the pore outside its domain, refuses it."""
+    if geometry.base not in lv.bases:
+        raise UsageError(f"the {lv.name} level has a {' or '.join(lv.bases)} substrate only; "
+                         "level='linear' has the no-slip base")
+    if datum not in lv.datums:
+        raise UsageError(f"datum={datum!r} is the nonlinear level's; the {lv.name} level has "
+                         "none (the linear level is an unbounded film, the table holds the "
+                         "initial datum)")
+    if lv.name == "nonlinear":
+        from plgafit.healing.levels import nonlinear
 
-        err = thinfilm.error_estimate(geometry)
-        if err is None:
-            raise UsageError(
-                f"the thinfilm level's domain is a0/H0 >= {thinfilm.THIN_MIN:g} and b0 <= "
-                f"0.75 H0; this pore has a0/H0 = {geometry.a0 / geometry.H0:.3g}, b0/H0 = "
-                f"{geometry.b0 / geometry.H0:.3g}: use --level auto (or nonlinear)")
-    elif level == "table":
-        from plgafit.healing import table
-
-        err = table.error_estimate(geometry, curves=curves)
-        if err is None:
-            raise UsageError(f"the master-curve table does not cover a0/b0 = "
-                             f"{1 / geometry.slope:.3g}, H0/b0 = "
-                             f"{geometry.H0 / geometry.b0:.3g} ({geometry.base} base): use "
-                             "--level auto (or nonlinear)")
-    elif level == "linear":
-        err = _linear_error(geometry)
-    else:
+        nonlinear.check_rtol(rtol)
         return "requested"
+    err = lv.error_estimate(geometry, curves)
+    if err is None:
+        if not lv.auto:
+            return "requested"
+        raise UsageError(lv.outside(geometry))
     if err > rtol:
         return (f"requested; its estimated error here is {err:.2g}, above the tolerance "
                 f"{rtol:g} (level auto would take another)")
     return f"requested; estimated error {err:.2g}"
-
-
-def _nonlinear(geometry: PoreGeometry, fractions: tuple[float, ...], rtol: float,
-               profile_xi: tuple[float, ...], progress, datum: str,
-               time_budget: float | None):
-    """The nonlinear run of one geometry, cached: every temperature history reuses it."""
-    from plgafit.healing import film
-
-    key = (geometry, fractions, rtol, profile_xi, datum)
-    hit = _NONLINEAR_CACHE.get(key)
-    if hit is None:
-        hit = film.simulate(geometry.a0, geometry.b0, geometry.H0, S0=geometry.S0,
-                            fractions=fractions, resolution=film.resolution_for(rtol),
-                            profiles=profile_xi, progress=progress, datum=datum,
-                            time_budget=time_budget)
-        if len(_NONLINEAR_CACHE) >= 8:
-            _NONLINEAR_CACHE.pop(next(iter(_NONLINEAR_CACHE)))
-        _NONLINEAR_CACHE[key] = hit
-    return hit
-
-
-_NONLINEAR_CACHE: dict = {}
-
-
-def _thinfilm(geometry: PoreGeometry, fractions: tuple[float, ...]):
-    """The thin-film run of one geometry, cached as the nonlinear ones."""
-    from plgafit.healing import thinfilm
-
-    key = ("thinfilm", geometry, fractions)
-    hit = _NONLINEAR_CACHE.get(key)
-    if hit is None:
-        hit = thinfilm.simulate(geometry.a0, geometry.b0, geometry.H0, base=geometry.base,
-                                fractions=fractions, S0=geometry.S0)
-        if len(_NONLINEAR_CACHE) >= 8:
-            _NONLINEAR_CACHE.pop(next(iter(_NONLINEAR_CACHE)))
-        _NONLINEAR_CACHE[key] = hit
-    return hit
 
 
 def heal(geometry: PoreGeometry, law: FlowLaw, history: TemperatureHistory, *,
@@ -354,9 +279,9 @@ def heal(geometry: PoreGeometry, law: FlowLaw, history: TemperatureHistory, *,
         docstring).
     time_budget
         Wall-clock seconds a nonlinear run may take before it stops with a clear error
-        (its memory is bounded by the node budget of :mod:`plgafit.healing.film`).
+        (its memory is bounded by the node budget of :mod:`plgafit.healing.levels.film`).
     curves
-        Master curves for the table level (:func:`plgafit.healing.table.read`, from
+        Master curves for the table level (:func:`plgafit.healing.levels.master_curves.read`, from
         ``plgafit table build``); default: the shipped ones.
 
     Returns
@@ -378,67 +303,20 @@ def heal(geometry: PoreGeometry, law: FlowLaw, history: TemperatureHistory, *,
     if any(not (math.isfinite(t) and t > 0) for t in prof_t):
         raise UsageError(f"profile times must be finite and after 0 s, not {profiles!r}")
     chosen, reason = choose_level(geometry, level, rtol, datum, curves)
-    a0 = geometry.a0
-    notes: list[str] = []
     prof_xi = tuple(float(x) for x in history.xi(law, np.asarray(prof_t))) if prof_t else ()
-    if prof_t and chosen in ("sphere", "table", "thinfilm"):
+    if prof_t and not levels.get(chosen).profiles:
         if level != "auto":
             raise UsageError(f"the {chosen} level has no surface profiles; use level="
                              "'nonlinear' (or 'linear' for a shallow pore)")
-        _check_nonlinear_rtol(rtol)
+        from plgafit.healing.levels import nonlinear
+
+        nonlinear.check_rtol(rtol)
         chosen, reason = "nonlinear", reason + "; surface profiles asked: the nonlinear level"
-    shapes: dict[float, tuple[np.ndarray, np.ndarray]] = {}
-    if chosen == "sphere":
-        from plgafit.healing import sphere
-
-        xi = sphere.xi_to_heal(np.array(fr), a0)
-        xi_curve = np.linspace(0.0, float(np.max(xi)), curve_points)
-        d_curve = sphere.radius_ratio(xi_curve, a0)
-        notes.append("internal spherical void of radius a0 (Eq. 7); b0 and H0 are not used")
-        where = "void radius over a0 (no depth datum)"
-    elif chosen in ("linear", "table"):
-        H = geometry.H0 / a0
-        if chosen == "linear":
-            from plgafit.healing import linear
-
-            xi = a0 * np.asarray(linear.healing_times(list(fr), H, base=geometry.base))
-            xi_curve = np.linspace(0.0, float(np.max(xi)), curve_points)
-            d_curve = linear.depth_ratio(xi_curve / a0, H, base=geometry.base)
-            for t, x in zip(prof_t, prof_xi, strict=True):
-                r = np.linspace(0.0, 3.0 * a0, 301)
-                w = linear.surface_profile(r / a0, x / a0, H, base=geometry.base)
-                shapes[t] = (r, geometry.H0 - geometry.b0 * np.asarray(w, dtype=float))
-            notes.append("small-slope theory: the depth ratio depends on t gamma/(mu a0) "
-                         "alone, not on b0 (PHYSICS.md §3)")
-            where = "far free surface of an unbounded film (= the initial surface H0)"
-        else:
-            from plgafit.healing import table
-
-            xi = table.healing_xi(geometry, np.array(fr), curves)
-            xi_curve = np.linspace(0.0, float(np.max(xi)), curve_points)
-            d_curve = table.depth_ratio(geometry, xi_curve, curves)
-            notes.append("master curves of the nonlinear level, interpolated"
-                         + ("" if curves is None else " (a table given)"))
-            where = table.datum_text(curves)
-    elif chosen == "thinfilm":
-        from plgafit.healing import thinfilm
-
-        run = _thinfilm(geometry, fr)
-        xi, xi_curve, d_curve = run.events, run.xi, run.depth
-        notes.append(f"long-wave theory of a thin film ({thinfilm.MODEL[geometry.base]}), "
-                     f"{run.cells} cells")
-        where = _DATUM_TEXT["thinfilm"].format(S=(geometry.S0 or 10 * a0) / a0)
-    else:
-        run = _nonlinear(geometry, fr, rtol, prof_xi, progress, datum, time_budget)
-        _check_profiles_reached(prof_t, prof_xi, float(np.max(run.events)), fr[-1])
-        xi = run.events
-        xi_curve, d_curve = run.xi, run.depth
-        for t, x in zip(prof_t, prof_xi, strict=True):
-            shapes[t] = run.profiles[min(run.profiles, key=lambda k: abs(k - x))]
-        where = _DATUM_TEXT[datum].format(S=(geometry.S0 or 10 * a0) / a0)
-        notes.append(f"volume drift {run.volume_drift:.1e} V0; {run.steps} steps, up to "
-                     f"{run.max_nodes} nodes")
-    _check_profiles_reached(prof_t, prof_xi, float(np.max(xi)), fr[-1])
+    sol = levels.get(chosen).solve(geometry, levels.Request(
+        fractions=fr, rtol=rtol, datum=datum, curve_points=curve_points, profile_t=prof_t,
+        profile_xi=prof_xi, progress=progress, time_budget=time_budget, curves=curves))
+    xi, xi_curve, d_curve = sol.xi, sol.xi_curve, sol.depth
+    levels.check_profiles_reached(prof_t, prof_xi, float(np.max(xi)), fr[-1])
     t = history.time_at(law, xi)
     if not np.all(np.isfinite(t) & (t > 0)):
         raise HealingError(f"the healing times {', '.join(f'{v:.4g}' for v in t)} s are not "
@@ -449,32 +327,10 @@ def heal(geometry: PoreGeometry, law: FlowLaw, history: TemperatureHistory, *,
     return HealingResult(
         level=chosen, reason=reason, fractions=fr, t_s=tuple(map(float, t)),
         xi=tuple(map(float, xi)), tau=tuple(map(float, tau)), curve_t=t_curve,
-        curve_depth=np.asarray(d_curve, dtype=float), notes=tuple(notes), profiles=shapes,
-        datum=where, material=law.describe(),
+        curve_depth=np.asarray(d_curve, dtype=float), notes=sol.notes, profiles=sol.profiles,
+        datum=sol.datum, material=law.describe(),
     )
 
 
 #: Most points of a healing curve: a curve of 10⁵ points resolves any figure.
 MAX_CURVE_POINTS = 100_000
-
-
-def _check_profiles_reached(prof_t, prof_xi, xi_last: float, last: float) -> None:
-    """Refuse profile times after the last requested fraction, where the run stops."""
-    late = [t for t, x in zip(prof_t, prof_xi, strict=True) if x > xi_last * (1 + 1e-9)]
-    if late:
-        raise UsageError(f"profile time {late[0]:g} s lies after the pore reaches {last:g} "
-                         "healing, where the computation stops (only what is asked is "
-                         "computed); ask for a later fraction with --healed, or an earlier "
-                         "profile time")
-
-
-#: How each datum of the bounded levels reads in an output.
-_DATUM_TEXT = {
-    "initial": "depth on the axis from the initial free surface z = H0 (free-slip wall at "
-               "S0 = {S:g} a0)",
-    # the thin-film level's outer edge holds no wall: its boundary condition is no flux
-    "thinfilm": "depth on the axis from the initial free surface z = H0 (no flux at "
-                "S0 = {S:g} a0)",
-    "wall": "depth on the axis from the free surface at the wall (free-slip wall at "
-            "S0 = {S:g} a0)",
-}

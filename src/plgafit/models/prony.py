@@ -157,15 +157,14 @@ class PronySeries:
 
         The alternative, keeping E0 fixed by taking E_inf out of E_r, would change the shear
         viscosity μ = (E_s τ_1 + E_r τ_m)/3 that controls healing (PHYSICS.md §5) by about the
-        factor 1 − E_inf/E_r and the glassy plateau not at all; adding leaves both relaxation
-        terms, and so μ and the whole transient, exactly as measured, and changes E0 only by
-        E_inf/E_s (about 1e-8 for E_inf ~ 10 Pa). The only effect is the intended one: a floor
-        E_inf under E(t) for t ≫ τ_m, which stops flow once E_inf × strain balances the
-        capillary stress.
-        Keep it small: the small-slope theory (:func:`plgafit.healing.linear.max_long_term_modulus`)
-        finds that for dry PLGA at 50 °C (a0 = 2.5 µm, H0 = 16 µm) an E_inf above about 11 Pa
-        already moves the 85 % healing time by more than 0.1 %, and 10 kPa would stop the pore
-        near 27 % of its depth.
+        factor 1 − E_inf/E_r and the glassy plateau not at all; adding leaves both relaxation terms,
+        and so μ and the whole transient, exactly as measured, and changes E0 only by E_inf/E_s
+        (about 1e-8 for E_inf ~ 10 Pa). The only effect is the intended one: a floor E_inf under
+        E(t) for t ≫ τ_m, which stops flow once E_inf × strain balances the capillary stress. Keep
+        it small: the small-slope theory
+        (:func:`plgafit.healing.levels.small_slope.max_long_term_modulus`) finds that for dry PLGA
+        at 50 °C (a0 = 2.5 µm, H0 = 16 µm) an E_inf above about 11 Pa already moves the 85 % healing
+        time by more than 0.1 %, and 10 kPa would stop the pore near 27 % of its depth.
 
         References
         ----------

@@ -386,8 +386,8 @@ def long_term_modulus_effect(card: dict, series, fraction: float = 0.85) -> dict
     """What a long-term modulus E_inf does to the healing time, by the healing integrator.
 
     The small-slope viscoelastic level
-    (:func:`plgafit.healing.viscoelastic.viscoelastic_healing_times`, correspondence principle,
-    G = E/3) heals :data:`REFERENCE_PORE` with ``series`` as exported
+    (:func:`plgafit.healing.levels.correspondence.viscoelastic_healing_times`, correspondence
+    principle, G = E/3) heals :data:`REFERENCE_PORE` with ``series`` as exported
     and with the same series at E_inf = 0; a non-zero long-term modulus stops the healing where
     it balances the capillary stress (PHYSICS.md §1). Returns ``{"E_inf_Pa", "t_exact_s",
     "t_s" (None if the fraction is never reached), "rel_change", "plateau", "text"}``.
@@ -395,7 +395,10 @@ def long_term_modulus_effect(card: dict, series, fraction: float = 0.85) -> dict
     import dataclasses as _dc
 
     from plgafit.healing import PoreGeometry
-    from plgafit.healing.viscoelastic import viscoelastic_healing_times, viscoelastic_plateau
+    from plgafit.healing.levels.correspondence import (
+        viscoelastic_healing_times,
+        viscoelastic_plateau,
+    )
     from plgafit.units import readable_duration
 
     gamma = read(card).quantity("/surface/gamma", "the effect of E_inf on healing").value

@@ -27,8 +27,8 @@ import numpy as np
 from plgafit.constants import MAX_TIME, ZERO_CELSIUS
 from plgafit.errors import LoaderError, UsageError
 from plgafit.healing import FlowLaw, HealingResult, PoreGeometry, TemperatureHistory, heal
-from plgafit.healing.annealing import annealing_mode
-from plgafit.healing.population import PorePopulation
+from plgafit.healing.material.annealing import annealing_mode
+from plgafit.healing.process.population import PorePopulation
 
 __all__ = ["DESIGN_FILES", "MAX_PROFILES", "HealingPrediction", "HealingTimesFit", "PorePopulation",
            "build_table", "check_design_output", "check_temperatures", "design",
@@ -53,9 +53,9 @@ _COUPLED_DEFINITION = ("gamma(X) and mu(T, X) interpolated linearly in X between
 
 def material_card(path: str | os.PathLike, assume: dict[str, float] | None = None) -> dict:
     """The card at ``path``, with the relative stderrs ``assume`` given to inputs it states
-    without one (:func:`plgafit.healing.bands.assume_stderrs`; BAD_INPUTS.md V16)."""
+    without one (:func:`plgafit.healing.uncertainty.bands.assume_stderrs`; BAD_INPUTS.md V16)."""
     from plgafit.card import load_card
-    from plgafit.healing.bands import assume_stderrs
+    from plgafit.healing.uncertainty.bands import assume_stderrs
 
     return assume_stderrs(load_card(path), dict(assume or {}))
 
@@ -147,8 +147,8 @@ def predict(geometry: PoreGeometry, *, card: dict | None = None, law: FlowLaw | 
         As for :func:`plgafit.healing.heal` (``table``: the path of a master-curve table).
     bands, band_method, draws, seed, assume
         Central bands (percent) of each time from the card's correlated uncertainties
-        (:mod:`plgafit.healing.bands`): Monte Carlo (``mc``, ``draws`` draws, ``seed``) or
-        first order (``linear``); ``assume`` gives relative stderrs to inputs the card states
+        (:mod:`plgafit.healing.uncertainty.bands`): Monte Carlo (``mc``, ``draws`` draws, ``seed``)
+        or first order (``linear``); ``assume`` gives relative stderrs to inputs the card states
         without one.
     extrapolate
         Compute at temperatures outside the material's plausible range.
@@ -177,7 +177,7 @@ def predict(geometry: PoreGeometry, *, card: dict | None = None, law: FlowLaw | 
         raise UsageError("--band needs --card: the bands come from the card's uncertainties")
     curves = None
     if table is not None:
-        from plgafit.healing import table as master_curves
+        from plgafit.healing.levels import master_curves
 
         curves = master_curves.read(table)
     out = HealingPrediction(geometry, tuple(fractions), mode)
@@ -229,11 +229,16 @@ def _add_bands(card: dict, runs, out: HealingPrediction, *, coupled: bool, bands
                draws: int, seed, assume: dict) -> None:
     """Each entry's ``band``: median and bands of its healing times (issue 11 §3), from the
     reduced times ξ of the run and the correlated uncertainties of ``card``
-    (:func:`plgafit.healing.bands.healing_time_bands`, or along a history
-    :func:`~plgafit.healing.bands.history_time_bands`; ``coupled``: every state's and the
-    solvent kinetics' uncertainties, :func:`~plgafit.healing.bands.coupled_time_bands`).
+    (:func:`plgafit.healing.uncertainty.bands.healing_time_bands`, or along a history
+    :func:`~plgafit.healing.uncertainty.bands.history_time_bands`; ``coupled``: every state's and
+    the solvent kinetics' uncertainties,
+    :func:`~plgafit.healing.uncertainty.bands.coupled_time_bands`).
     """
-    from plgafit.healing.bands import coupled_time_bands, healing_time_bands, history_time_bands
+    from plgafit.healing.uncertainty.bands import (
+        coupled_time_bands,
+        healing_time_bands,
+        history_time_bands,
+    )
 
     options = {"method": method, "n": draws, "seed": seed, "bands": bands, "assume": assume}
     for (T, history), res, entry in zip(runs, out.results, out.entries, strict=True):
@@ -280,7 +285,7 @@ def _check_observed(path, cols, Q: float | None) -> None:
     """Refuse observed healing times and temperatures no experiment gives, and a fixed Q
     outside heal's range, naming the file and the data row (issue 18 §2; V12, V15)."""
     from plgafit.card import TEMPERATURE_RANGE
-    from plgafit.healing.history import Q_RANGE
+    from plgafit.healing.material.flow import Q_RANGE
 
     lo, hi = TEMPERATURE_RANGE
     T, t = cols["temperature"], cols["time"]
@@ -347,12 +352,12 @@ def design(card: dict, population, *, temperatures: Sequence[float], extrapolate
            mode: str | None = None, output: str | os.PathLike | None = None, client=None,
            **options):
     """The hold time at each temperature (K) that seals a share of ``population`` with a stated
-    confidence (:func:`plgafit.healing.design.design_process`, whose ``options`` it takes),
+    confidence (:func:`plgafit.healing.process.design.design_process`, whose ``options`` it takes),
     under heal's temperature rule, in the annealing ``mode`` (default ``coupled`` for a card
     with annealed states). With ``output`` the folder gets ``design.json``, the process
     window ``window.csv`` and its figure ``window.png``, written together atomically.
     """
-    from plgafit.healing.design import design_process
+    from plgafit.healing.process.design import design_process
 
     mode, _ = annealing_mode(card, mode)
     check_temperatures(FlowLaw.from_card(card), temperatures, extrapolate)  # heal's rule (V15)
@@ -385,11 +390,11 @@ def _write_design(result, folder: Path) -> None:
 
 def build_table(grid_path: str | os.PathLike, out: str | os.PathLike, *, client=None):
     """The master-curve table of the ``table`` level from the grid file at ``grid_path``,
-    written to ``out`` (:func:`plgafit.healing.tablebuild.build_table`, resumable from its
+    written to ``out`` (:func:`plgafit.healing.levels.table_build.build_table`, resumable from its
     checkpoint). Returns the grid and the table's content."""
     from plgafit.atomic import check_output
-    from plgafit.healing.tablebuild import Grid
-    from plgafit.healing.tablebuild import build_table as build
+    from plgafit.healing.levels.table_build import Grid
+    from plgafit.healing.levels.table_build import build_table as build
 
     grid = Grid.read(grid_path)
     check_output(out)  # before any work: never over an input

@@ -7,8 +7,9 @@
   curves): each input is found where the card recorded it, beside the card, or under a folder
   given, and must have the sha256 the card recorded; the re-fit must give the card's values;
 * the per-temperature tables of the fits, which come from the card itself;
-* t85(T) of the paper's Fig. 9 pore with its 68 % and 95 % bands (:mod:`plgafit.healing.bands`),
-  and, where the card holds annealed states, the three annealing modes;
+* t85(T) of the paper's Fig. 9 pore with its 68 % and 95 % bands
+  (:mod:`plgafit.healing.uncertainty.bands`), and, where the card holds annealed states, the three
+  annealing modes;
 * the provenance: each input with its sha256, how it was parsed, and the versions.
 
 :func:`write_report` writes the page, with every figure a PNG inside it (``data:`` URIs) and a

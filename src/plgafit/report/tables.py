@@ -193,7 +193,7 @@ def healing_table(card: dict, temperatures_C=HEALING_TEMPERATURES_C, *, seed: in
     import pandas as pd
 
     from plgafit.healing import FlowLaw, PoreGeometry, TemperatureHistory
-    from plgafit.healing.annealing import annealing_mode
+    from plgafit.healing.material.annealing import annealing_mode
     from plgafit.pipeline import REFERENCE_PORE
     from plgafit.pipeline.prediction import predict
 

@@ -5,7 +5,7 @@ h(r, t) carries the problem, and the pore may be as deep as the film (the linear
 b0 ≪ a0 and b0 ≪ H0; the nonlinear level needs many elements along a long, thin film and is
 slow). The capillary pressure under the free surface is p = −γ ∇²h (small slopes). Each base
 condition has its own long-wave limit (the thin-film limits of the linear level's factor F,
-:mod:`plgafit.healing.linear`):
+:mod:`plgafit.healing.levels.small_slope`):
 
 ``no-slip`` (lubrication)
     Poiseuille flux under the pressure gradient, q = −h³ ∂p/∂r / (3μ), and
@@ -35,6 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from plgafit.errors import HealingError, UsageError
+from plgafit.healing.levels import Level, Solution
 
 __all__ = ["ERROR_FREE_SLIP", "MODEL", "THIN_MIN", "ThinFilmRun", "error_estimate", "simulate"]
 
@@ -188,3 +189,42 @@ def simulate(a0: float, b0: float, H0: float, *, base: str = "free-slip", fracti
                            "every healing fraction is reached")
     depth = np.array([axis_depth(y) for y in sol.y.T])
     return ThinFilmRun(events=np.asarray(got) * H0, xi=sol.t * H0, depth=depth, cells=n)
+
+
+#: The thin-film runs of the last geometries: every temperature history reuses one.
+_CACHE: dict = {}
+#: The depth datum of the level: its outer edge holds no wall, its boundary condition is no
+#: flux.
+DATUM_TEXT = "depth on the axis from the initial free surface z = H0 (no flux at S0 = {S:g} a0)"
+
+
+def _solve(geometry, request) -> Solution:
+    key = (geometry, request.fractions)
+    run = _CACHE.get(key)
+    if run is None:
+        run = simulate(geometry.a0, geometry.b0, geometry.H0, base=geometry.base,
+                       fractions=request.fractions, S0=geometry.S0)
+        if len(_CACHE) >= 8:
+            _CACHE.pop(next(iter(_CACHE)))
+        _CACHE[key] = run
+    S = (geometry.S0 or 10 * geometry.a0) / geometry.a0
+    return Solution(run.events, run.xi, run.depth, DATUM_TEXT.format(S=S),
+                    (f"long-wave theory of a thin film ({MODEL[geometry.base]}), {run.cells} "
+                     "cells",))
+
+
+#: The level ``thinfilm``: long-wave theory of a wide pore in a thin film, a0/H0 >= 5, either
+#: base, any depth up to 0.75 H0.
+LEVEL = Level("thinfilm", bases=("free-slip", "no-slip"), datums=("initial",), profiles=False,
+              auto=True, error_estimate=lambda geometry, curves=None: error_estimate(geometry),
+              solve=_solve,
+              accepted=lambda geometry, err, rtol: (
+                  f"a thin film (a0/H0 = {geometry.a0 / geometry.H0:.3g}): long-wave theory "
+                  f"with error {err:.2g}"),
+              rejected=lambda geometry, err, rtol: (
+                  f"not a thin film (a0/H0 = {geometry.a0 / geometry.H0:.3g})" if err is None
+                  else f"thin-film error {err:.2g} > tolerance"),
+              outside=lambda geometry: (
+                  f"the thinfilm level's domain is a0/H0 >= {THIN_MIN:g} and b0 <= 0.75 H0; "
+                  f"this pore has a0/H0 = {geometry.a0 / geometry.H0:.3g}, b0/H0 = "
+                  f"{geometry.b0 / geometry.H0:.3g}: use --level auto (or nonlinear)"))

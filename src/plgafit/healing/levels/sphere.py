@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from plgafit.healing.levels import Level, Solution
+
 __all__ = ["finite_void_rate", "finite_void_xi", "radius_ratio", "xi_to_heal"]
 
 
@@ -49,3 +51,21 @@ def finite_void_xi(a_ratio, R0_over_a0: float) -> np.ndarray:
                       epsabs=0.0, epsrel=1e-13)
         out.append(val)
     return np.asarray(out)
+
+
+def _solve(geometry, request) -> Solution:
+    a0 = geometry.a0
+    xi = xi_to_heal(np.array(request.fractions), a0)
+    xi_curve = np.linspace(0.0, float(np.max(xi)), request.curve_points)
+    return Solution(xi, xi_curve, radius_ratio(xi_curve, a0),
+                    "void radius over a0 (no depth datum)",
+                    ("internal spherical void of radius a0 (Eq. 7); b0 and H0 are not used",))
+
+
+#: The level ``sphere``: the internal void of Eq. 7, exact; another problem than a surface
+#: pore, so asked for by name only, without an error estimate for the pore.
+LEVEL = Level("sphere", bases=("free-slip", "no-slip"), datums=("initial",), profiles=False,
+              auto=False, error_estimate=lambda geometry, curves=None: None, solve=_solve,
+              accepted=lambda geometry, err, rtol: "requested",
+              rejected=lambda geometry, err, rtol: "an internal void",
+              outside=lambda geometry: "")

@@ -2,8 +2,8 @@
 
 The velocity of a ring of point forces, and the double-layer (stresslet) kernel of a ring,
 integrated over the azimuth φ, for every target/source pair at once. They are the kernels of
-the boundary-integral solver of :mod:`plgafit.healing.film`; the slow but independent
-azimuthal quadrature of :func:`plgafit.healing.void.ring_moments` checks them.
+the boundary-integral solver of :mod:`plgafit.healing.levels.film`; the slow but independent
+azimuthal quadrature of :func:`tests.healing.void_reference.ring_moments` checks them.
 
 With x the axial and σ the radial coordinate, d = x − x0 the separation of a source point on
 the ring (x, σ, φ) from the target (x0, σ0, 0), s = 1 − cos φ and

@@ -25,7 +25,8 @@ import numpy as np
 from plgafit.card.reader import read
 from plgafit.constants import ZERO_CELSIUS
 from plgafit.errors import ExtrapolationWarning, HealingError, UsageError
-from plgafit.healing.history import LN_VISCOSITY_MAX, FlowLaw, TemperatureHistory, celsius_span
+from plgafit.healing.history import TemperatureHistory, celsius_span
+from plgafit.healing.material.flow import LN_VISCOSITY_MAX, FlowLaw
 from plgafit.models.arrhenius import ln_tau
 from plgafit.models.solvent import fraction_lost
 
@@ -74,7 +75,7 @@ class SolventKinetics:
         Raises
         ------
         HealingError
-            Where ln A lies beyond ±:data:`~plgafit.healing.history.LN_VISCOSITY_MAX` (a law
+            Where ln A lies beyond ±:data:`~plgafit.healing.material.flow.LN_VISCOSITY_MAX` (a law
             extrapolated so far that the rate leaves the range of a double).
         """
         T = np.asarray(T, dtype=float)

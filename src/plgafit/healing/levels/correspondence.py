@@ -1,16 +1,15 @@
 r"""Small-slope theory of a healing pore in a linear viscoelastic film (correspondence principle).
 
 The film relaxes as a Prony series in tension, E(t) = E_inf + Σ E_i exp(−t/τ_i)
-(:mod:`plgafit.models.prony`; from a card, the paper's Eq. 13), with the shear modulus
-G(t) = shear_factor · E(t) (1/3 for an incompressible solid). In the Laplace domain the
-viscoelastic problem is the Stokes problem of :mod:`plgafit.healing.linear` with the shear
-viscosity replaced by Ĝ(s), so it separates into the same Hankel modes J0(kr). A mode of
-capillary stiffness c = γ k F(kH)/2 obeys a scalar Volterra equation whose solution is the
-elastic plateau G∞/(G∞ + c) plus n real, decaying exponentials, one per Prony arm
-(:func:`viscoelastic_mode_amplitude`; derivation, checks and quadrature in
-:func:`viscoelastic_depth_ratio`). The axis depth is the exact viscous result for the
-zero-shear viscosity η0 = Σ G_i τ_i plus a mode integral of the difference, on the nodes of the
-viscous quadrature.
+(:mod:`plgafit.models.prony`; from a card, the paper's Eq. 13), with the shear modulus G(t) =
+shear_factor · E(t) (1/3 for an incompressible solid). In the Laplace domain the viscoelastic
+problem is the Stokes problem of :mod:`plgafit.healing.levels.small_slope` with the shear viscosity
+replaced by Ĝ(s), so it separates into the same Hankel modes J0(kr). A mode of capillary stiffness c
+= γ k F(kH)/2 obeys a scalar Volterra equation whose solution is the elastic plateau G∞/(G∞ + c)
+plus n real, decaying exponentials, one per Prony arm (:func:`viscoelastic_mode_amplitude`;
+derivation, checks and quadrature in :func:`viscoelastic_depth_ratio`). The axis depth is the exact
+viscous result for the zero-shear viscosity η0 = Σ G_i τ_i plus a mode integral of the difference,
+on the nodes of the viscous quadrature.
 
 A film with E_inf > 0 stops healing where every mode reaches its elastic equilibrium
 (:func:`viscoelastic_plateau`); :func:`max_long_term_modulus` is the largest E_inf that an FE
@@ -35,7 +34,8 @@ import numpy as np
 from scipy import integrate, optimize
 
 from plgafit.errors import HealingError, UsageError
-from plgafit.healing.linear import (
+from plgafit.healing.levels.profiles import _profile
+from plgafit.healing.levels.small_slope import (
     _EXP_CUT,
     _FLAT_KH,
     _check_base,
@@ -49,7 +49,6 @@ from plgafit.healing.linear import (
     _times,
     growth_factor,
 )
-from plgafit.healing.profiles import _profile
 from plgafit.models.prony import PronySeries
 
 __all__ = [
@@ -273,7 +272,7 @@ def viscoelastic_depth_ratio(t, series: PronySeries, gamma: float, a0: float,
         Film thickness, m (default ``inf``).
     base : {"free-slip", "no-slip"}
     profile : optional
-        As in :func:`~plgafit.healing.linear.depth_ratio`, lengths in units of a0.
+        As in :func:`~plgafit.healing.levels.small_slope.depth_ratio`, lengths in units of a0.
     shear_factor : float, optional
         G(t) = shear_factor · E(t). 1/3 (default): incompressible, E measured in tension, so a
         Maxwell arm (E, τ) has shear viscosity μ = Eτ/3 (PHYSICS.md §5; see Notes).
@@ -313,23 +312,23 @@ def viscoelastic_depth_ratio(t, series: PronySeries, gamma: float, a0: float,
     A single Maxwell arm (G, τ) gives exactly A/A0 = G/(G + c) exp(−ct/(Gτ(1 + c/G))): the
     viscous result with η = Gτ, up to relative terms c/G.
 
-    *Quadrature.* w(0, t) = w_visc(0, t; η0) + w_∞ + ∫₀^{K} Ŵ k [T_k(t) − e^{−c t/η0}] dk,
-    where η0 = Σ G_i τ_i, w_visc is the exact viscous result
-    (:func:`~plgafit.healing.linear.depth_ratio`), w_∞ the plateau (deep part as a Laplace
-    integral of the closed-form deep solution plus a finite-depth correction), and T_k the
-    transient sum above. The difference integrand vanishes in
-    the viscous limit. Otherwise the modes above K = ``k_max`` are dropped: every transient
-    decays at least as e^{−t/τ_max}, so they are negligible at healing times, but at earlier
-    times the short-wavelength modes (c > G_r for k a0 ≳ 2 a0 G_r/γ), held on the rubbery
-    plateau, still carry the rim. For dry PLGA at 50 °C with the default K = 1024 the error in
-    D is 1e-4, 3e-5, 5e-6, 1e-9 and < 1e-13 at t = 0.01, 0.1, 1, 10 and 30 τ_max (measured
-    against K = 65536); raise ``k_max`` for early times. Nodes, roots and residues are cached
-    per series; a 200-point curve then costs ~20 ms, a healing time ~50 ms from scratch.
+    *Quadrature.* w(0, t) = w_visc(0, t; η0) + w_∞ + ∫₀^{K} Ŵ k [T_k(t) − e^{−c t/η0}] dk, where η0
+    = Σ G_i τ_i, w_visc is the exact viscous result
+    (:func:`~plgafit.healing.levels.small_slope.depth_ratio`), w_∞ the plateau (deep part as a
+    Laplace integral of the closed-form deep solution plus a finite-depth correction), and T_k the
+    transient sum above. The difference integrand vanishes in the viscous limit. Otherwise the modes
+    above K = ``k_max`` are dropped: every transient decays at least as e^{−t/τ_max}, so they are
+    negligible at healing times, but at earlier times the short-wavelength modes (c > G_r for k a0 ≳
+    2 a0 G_r/γ), held on the rubbery plateau, still carry the rim. For dry PLGA at 50 °C with the
+    default K = 1024 the error in D is 1e-4, 3e-5, 5e-6, 1e-9 and < 1e-13 at t = 0.01, 0.1, 1, 10
+    and 30 τ_max (measured against K = 65536); raise ``k_max`` for early times. Nodes, roots and
+    residues are cached per series; a 200-point curve then costs ~20 ms, a healing time ~50 ms from
+    scratch.
 
     *Units and convention.* The viscous levels use the shear viscosity μ = ∫ G dt
     (PHYSICS.md §5); with the default shear_factor = 1/3 (ν = 1/2) a series exported from a
     card has exactly the μ = (E_s τ_1 + E_r τ_m)/3 that :meth:`FlowLaw.from_card
-    <plgafit.healing.history.FlowLaw.from_card>` gives, and this path differs from the viscous
+    <plgafit.healing.material.flow.FlowLaw.from_card>` gives, and this path differs from the viscous
     linear level only by the elastic response: +0.96 to +0.99 % in t85 for the Fig. 9 pore on
     the card of ``data/plga-dry`` at 40-65 °C (tests/healing/test_viscosity_convention.py).
     """
@@ -376,7 +375,7 @@ def viscoelastic_healing_times(fractions, series: PronySeries, gamma: float, a0:
     Parameters
     ----------
     fractions : float or sequence of float
-        As in :func:`~plgafit.healing.linear.healing_times`.
+        As in :func:`~plgafit.healing.levels.small_slope.healing_times`.
     series, gamma, a0, H, base, profile, shear_factor, k_max
         As in :func:`viscoelastic_depth_ratio`.
     rtol : float, optional

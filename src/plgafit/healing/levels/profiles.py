@@ -2,7 +2,7 @@ r"""Initial pore profiles of the small-slope theory: w0(r) and its Hankel transf
 
 A profile is the surface depression at t = 0, w0(r) (depth below the flat far surface,
 positive into the film; r in units of the pore half-width a0), with what the mode quadrature of
-:mod:`plgafit.healing.linear` needs from it (PHYSICS.md §3; paper §2.1, Fig. 2):
+:mod:`plgafit.healing.levels.small_slope` needs from it (PHYSICS.md §3; paper §2.1, Fig. 2):
 
 ``hankel(k)``
     Ŵ(k) = ∫₀^∞ w0(r) J0(kr) r dr, k in 1/a0.

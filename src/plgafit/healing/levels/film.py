@@ -10,7 +10,7 @@ units of ℓ.
 Formulation
 -----------
 The boundary-integral equation of the film and its mirror image, its kernels and its
-collocation are in :mod:`plgafit.healing._stokes`; this module moves the surface with the
+collocation are in :mod:`plgafit.healing.levels._stokes`; this module moves the surface with the
 velocity it returns.
 
 With free slip on the substrate and the wall the liquid volume is conserved exactly, and the
@@ -21,13 +21,13 @@ surface at the wall (``datum="wall"``; it tends to 0). An unbounded film keeps i
 at H0, and the initial datum is the closer to it: for the Fig. 5a pore τ85 moves by −0.085 %
 from S0 = 40 a0 to 10 a0 with it, by −0.67 % with the wall datum
 (benchmarks/results/healing_datum.txt; in small-slope theory +0.11 % against −0.54 % from the
-unbounded film). :func:`plgafit.healing.bounded.depth_ratio_bounded` is the small-slope limit
+unbounded film). :func:`plgafit.healing.levels.bounded.depth_ratio_bounded` is the small-slope limit
 of either.
 
 Discretisation
 --------------
 - The surface and the fields are quintic splines, collocated at the nodes
-  (:mod:`plgafit.healing._stokes`).
+  (:mod:`plgafit.healing.levels._stokes`).
 - Nodes are placed by equidistribution of a spacing field: the base spacing ℓ/n at the pore,
   growing by ε = 4/n per unit length beyond the rim, at most α/|κ_m| with α = 4/n rad where
   the meridional curvature κ_m is large, at most the distance to the substrate image and
@@ -57,7 +57,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from plgafit.errors import HealingError, UsageError
-from plgafit.healing._stokes import Surface, place_nodes, solve_velocity
+from plgafit.healing.levels._stokes import Surface, place_nodes, solve_velocity
 from plgafit.vocabulary import DATUMS as VOCABULARY_DATUMS
 
 __all__ = ["FilmRun", "Resolution", "resolution_for", "simulate", "solve_velocity"]

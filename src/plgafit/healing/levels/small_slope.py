@@ -10,7 +10,7 @@ problem separates into axisymmetric Hankel modes J0(kr). Each mode decays on its
     s(k) = (γ k / 2η) F(kH),
 
 with the thickness factor F of :func:`growth_factor` (free-slip or no-slip base) and the
-initial profile w0 and its transform Ŵ from :mod:`plgafit.healing.profiles`. Everything
+initial profile w0 and its transform Ŵ from :mod:`plgafit.healing.levels.profiles`. Everything
 here is dimensionless: lengths are scaled by the pore half-width a0 (k a0, H/a0, r/a0) and time
 by the reduced time, τ = ξ/a0 = γ t/(μ a0) for an isothermal hold (ξ = ∫ γ/μ dt,
 :mod:`plgafit.healing.history`). The depth ratio D(τ) = w(0, τ)/w(0, 0) is independent of b0:
@@ -36,14 +36,14 @@ F = kH/2 − (kH)⁵/90 + … (free slip: plug flow of a sheet with Trouton visc
 s = γk²H/4η) and F = (2/3)(kH)³ − (6/5)(kH)⁵ + … (no slip: lubrication, s = γk⁴H³/3η).
 
 Quadrature. The half-ellipsoid's Ŵ(k) k is oscillatory and decays only like 1/k
-(:class:`~plgafit.healing.profiles.HalfEllipsoid`); at small τ the inverse transform converges
-slowly. It is split exactly into the infinitely deep film plus a finite-depth correction,
+(:class:`~plgafit.healing.levels.profiles.HalfEllipsoid`); at small τ the inverse transform
+converges slowly. It is split exactly into the infinitely deep film plus a finite-depth correction,
 
     w(r, τ) = w∞(r, τ/2) + ∫₀^{K} Ŵ(k) k J0(kr) [exp(−k F(kh) τ/2) − exp(−k τ/2)] dk,
 
 h = H/a0, K = 24/h (rounded up to a power of 2). The deep part w∞ is the harmonic extension
 of w0 into the half-space, in closed form for the half-ellipsoid (everywhere) and for a sampled
-profile (on the axis; :mod:`plgafit.healing.profiles`). The correction integrand is
+profile (on the axis; :mod:`plgafit.healing.levels.profiles`). The correction integrand is
 smooth and vanishes beyond K; it is integrated by 16-point Gauss-Legendre panels, graded
 geometrically towards k = 0 (which resolves the slowly decaying long-wave modes of thin
 films at large τ) and at most min(1, 2/h, π/(R + r)) wide above k = 1 (R the profile's
@@ -52,7 +52,7 @@ Profiles with a Gaussian transform are integrated directly. Nodes and Ŵ(k) are 
 200-point curve costs 0.1-2.5 ms after the first call (measured on the project machine).
 
 Viscoelastic films follow by the correspondence principle, on the same nodes
-(:mod:`plgafit.healing.viscoelastic`).
+(:mod:`plgafit.healing.levels.correspondence`).
 
 References
 ----------
@@ -71,7 +71,8 @@ import numpy as np
 from scipy import optimize, special
 
 from plgafit.errors import ConvergenceWarning, HealingError, UsageError
-from plgafit.healing.profiles import _profile
+from plgafit.healing.levels import Level, Solution
+from plgafit.healing.levels.profiles import _profile
 from plgafit.vocabulary import BASES as VOCABULARY_BASES
 
 __all__ = [
@@ -424,7 +425,7 @@ def surface_profile(r, tau, H_over_a0: float = math.inf, *, base: str = "free-sl
 
     Notes
     -----
-    The half-ellipsoid uses the closed-form deep solution (:mod:`plgafit.healing.profiles`)
+    The half-ellipsoid uses the closed-form deep solution (:mod:`plgafit.healing.levels.profiles`)
     plus the finite-depth correction (module docstring). A sampled profile away from the axis
     is inverted directly, with the k range set by e^{−kτ/2} < e^{−40} at the smallest τ; below
     τ ≈ 2.4e-3 that range is capped at k a0 = 32768 with a
@@ -523,3 +524,41 @@ def healing_times(fractions=0.85, H_over_a0: float = math.inf, *, base: str = "f
     out = [_first_crossing(ratio, 1.0 - fi, 1.0, rtol, f"healing fraction {fi:g}", scan)
            for fi in f]
     return np.asarray(out)
+
+
+def error_estimate(geometry, curves=None) -> float:
+    """Estimated relative error of the small-slope level in the 50-85 % healing times.
+
+    Bounds the measured departures of the nonlinear level (wall at 10 a0, same datum):
+    +0.70 %/+0.85 % (t50/t85) at b0/a0 = 0.05, H0/b0 = 40, and +5.1 %/+3.3 % at b0/a0 = 0.05,
+    H0/b0 = 10, i.e. about 0.2 b0/a0 from the slope and 0.45 b0/H0 from the film thinning
+    under the pore.
+    """
+    return 0.2 * geometry.slope + 0.45 * geometry.b0 / geometry.H0
+
+
+def _solve(geometry, request) -> Solution:
+    a0, base = geometry.a0, geometry.base
+    H = geometry.H0 / a0
+    xi = a0 * np.asarray(healing_times(list(request.fractions), H, base=base))
+    xi_curve = np.linspace(0.0, float(np.max(xi)), request.curve_points)
+    shapes = {}
+    for t, x in zip(request.profile_t, request.profile_xi, strict=True):
+        r = np.linspace(0.0, 3.0 * a0, 301)
+        w = surface_profile(r / a0, x / a0, H, base=base)
+        shapes[t] = (r, geometry.H0 - geometry.b0 * np.asarray(w, dtype=float))
+    return Solution(xi, xi_curve, depth_ratio(xi_curve / a0, H, base=base),
+                    "far free surface of an unbounded film (= the initial surface H0)",
+                    ("small-slope theory: the depth ratio depends on t gamma/(mu a0) alone, "
+                     "not on b0 (PHYSICS.md §3)",), shapes)
+
+
+#: The level ``linear``: small-slope theory by Hankel transform, either base, any film
+#: thickness, with surface profiles; exact as b0/a0 -> 0.
+LEVEL = Level("linear", bases=BASES, datums=("initial",), profiles=True, auto=True,
+              error_estimate=error_estimate, solve=_solve,
+              accepted=lambda geometry, err, rtol: (
+                  f"estimated small-slope error {err:.2g} <= tolerance {rtol:g}"),
+              rejected=lambda geometry, err, rtol: (
+                  f"small-slope error {err:.2g} > tolerance {rtol:g}"),
+              outside=lambda geometry: "")

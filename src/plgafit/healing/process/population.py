@@ -40,14 +40,14 @@ MAX_PORES = 1e12
 #: The per-pore level codes of :func:`pore_levels`, in order (code = index).
 LEVEL_NAMES = ("table", "linear", "sphere", "outside", "thinfilm", "nonlinear")
 #: Most distinct thin-film geometries (a0/H0, b0/H0 to 4 digits) a population runs, about 1 s
-#: each (:mod:`plgafit.healing.thinfilm`); beyond it the thin pores are outside, and say so.
+#: each (:mod:`plgafit.healing.levels.thinfilm`); beyond it the thin pores are outside, and say so.
 THIN_RUNS_MAX = 24
 #: Most distinct pore shapes (a0/b0, H0/b0 to 4 digits) the nonlinear level runs for a
 #: population (``nonlinear=True``), each seconds to minutes: a study for a cluster
 #: (:mod:`plgafit.parallel`).
 NONLINEAR_RUNS_MAX = 500
 #: Narrowest pore any level follows: below it the walls meet and zip shut through a cusp
-#: (:data:`plgafit.healing.film.ASPECT_MIN`).
+#: (:data:`plgafit.healing.levels.film.ASPECT_MIN`).
 ASPECT_MIN = 0.3
 #: A surface pore of a microparticle heals as in a flat film when a0 ≪ R: the particle's own
 #: curvature 1/R adds a share of about a0/R to the driving curvature; beyond this a0/R the
@@ -75,7 +75,7 @@ class PorePopulation:
         True where H0 is a particle radius, not a film thickness.
     measured
         True for pores measured on a sample (read from a file): a design resamples them
-        (:mod:`plgafit.healing.design`); a parametric population is exactly known.
+        (:mod:`plgafit.healing.process.design`); a parametric population is exactly known.
     """
 
     a0: np.ndarray
@@ -275,7 +275,7 @@ def _linear_curve(fraction: float, base: str, lo: float, hi: float):
     = lo to hi (cubic spline; the deep limit held beyond), τ = ξ/a0."""
     from scipy.interpolate import CubicSpline
 
-    from plgafit.healing import linear
+    from plgafit.healing.levels import small_slope as linear
 
     x = np.linspace(math.log(lo), math.log(hi), 33)
     y = np.log([linear.healing_times([fraction], math.exp(v), base=base)[0] for v in x])
@@ -307,7 +307,7 @@ def pore_levels(pop: PorePopulation, fraction: float = 0.85, rtol: float = 0.01,
     distinct shape, in process or on the Dask cluster of ``client``
     (:func:`plgafit.parallel.run_tasks`).
     """
-    from plgafit.healing import table
+    from plgafit.healing.levels import master_curves as table
 
     if not 0.0 < fraction < 1.0:
         raise UsageError(f"a healing fraction lies in (0, 1), not {fraction!r}")
@@ -383,7 +383,7 @@ def _groups(mask, x, y, limit: int, what: str, why) -> list[np.ndarray] | None:
 def _thin_films(pop, fraction, rtol, todo, level, xi, why) -> None:
     """The thin-film level for the pores left whose film is thin (a0/H0 >= 5) within its
     error: one run per distinct geometry, at most :data:`THIN_RUNS_MAX` of them."""
-    from plgafit.healing import thinfilm
+    from plgafit.healing.levels import thinfilm
 
     A, B = pop.a0 / pop.H0, pop.b0 / pop.H0
     err = (thinfilm.ERROR_FREE_SLIP if pop.base == "free-slip"

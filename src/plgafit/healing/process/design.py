@@ -5,9 +5,9 @@ The question a formulation scientist asks: at which temperature, and for how lon
 batch be held so that at least a share ``seal`` of its pores is sealed (healed by the healing
 fraction, 85 % by default), with probability at least ``confidence``? Two uncertainties enter:
 
-* the material: the card's correlated uncertainties (:mod:`plgafit.healing.bands`): its γ, E_r,
-  E_s and Arrhenius groups (``--annealing none``), the last annealed state's (``full``), or every
-  state's and the solvent kinetics' (``coupled``);
+* the material: the card's correlated uncertainties (:mod:`plgafit.healing.uncertainty.bands`): its
+  γ, E_r, E_s and Arrhenius groups (``--annealing none``), the last annealed state's (``full``), or
+  every state's and the solvent kinetics' (``coupled``);
 * the population: measured pores are a sample, resampled by the bootstrap (each draw a
   multinomial of the pore count); a parametric population is taken as exactly known.
 
@@ -18,7 +18,7 @@ weight of the pores by their reduced time ξ_f (computed once, :func:`reduced_ti
 first t with S_d ≥ seal; the design time at T is the ``confidence`` quantile of those times,
 stated as an upper bound on that quantile with 90 % confidence from the finite number of draws
 (:data:`BOUND`), and the lowest temperature is the lowest of the grid whose design time fits
-``within``. Pores no level covers count as never sealed (:mod:`plgafit.healing.population`).
+``within``. Pores no level covers count as never sealed (:mod:`plgafit.healing.process.population`).
 """
 
 from __future__ import annotations
@@ -31,8 +31,8 @@ import numpy as np
 
 from plgafit.constants import ZERO_CELSIUS
 from plgafit.errors import ExtrapolationWarning, UsageError
-from plgafit.healing.bands import check_exact, exact_note
-from plgafit.healing.population import PorePopulation, reduced_times
+from plgafit.healing.process.population import PorePopulation, reduced_times
+from plgafit.healing.uncertainty.bands import check_exact, exact_note
 
 __all__ = ["ProcessDesign", "design_process"]
 
@@ -134,9 +134,10 @@ def _bootstrap(counts: np.ndarray, n: int, rng) -> np.ndarray:
 
 def _material(card: dict, mode: str | None):
     """(kind, model) of the draws: a rescaling of time by one material state, or the coupled
-    integration (the mode as :func:`plgafit.healing.annealing.annealing_mode` resolves it)."""
-    from plgafit.healing.annealing import annealing_mode
-    from plgafit.healing.uncertainty import CoupledUncertainty, MaterialUncertainty
+    integration (the mode as :func:`plgafit.healing.material.annealing.annealing_mode` resolves
+    it)."""
+    from plgafit.healing.material.annealing import annealing_mode
+    from plgafit.healing.uncertainty.inputs import CoupledUncertainty, MaterialUncertainty
 
     mode, annealed = annealing_mode(card, mode)
     if mode == "coupled":
@@ -158,7 +159,7 @@ def design_process(card: dict, population: PorePopulation, *, temperatures, seal
     card
         The material card (with annealed states for ``mode`` ``full`` or ``coupled``).
     population
-        The pores (:class:`~plgafit.healing.population.PorePopulation`); measured ones (read
+        The pores (:class:`~plgafit.healing.process.population.PorePopulation`); measured ones (read
         from a file) are bootstrapped.
     temperatures
         Hold temperatures, K.
@@ -171,7 +172,7 @@ def design_process(card: dict, population: PorePopulation, *, temperatures, seal
         Monte Carlo draws of the material (and resamples of the pores).
     nonlinear, client
         Run the nonlinear level for the pores no cheaper level covers, on the Dask cluster of
-        ``client`` when given (:func:`plgafit.healing.population.reduced_times`).
+        ``client`` when given (:func:`plgafit.healing.process.population.reduced_times`).
     """
     from plgafit.healing import FlowLaw, TemperatureHistory
 
@@ -217,7 +218,7 @@ def design_process(card: dict, population: PorePopulation, *, temperatures, seal
             notes.append(f"at {', '.join(out)} °C the card's laws are extrapolated (fitted "
                          f"{lo_hi[0] - ZERO_CELSIUS:.1f}-{lo_hi[1] - ZERO_CELSIUS:.1f} °C)")
     if mode == "coupled":
-        from plgafit.healing.annealing import AnnealedMaterial
+        from plgafit.healing.material.annealing import AnnealedMaterial
 
         notes += AnnealedMaterial.from_card(card).check(TemperatureHistory.isothermal(T.min()))
     params = model.draws(draws, rng)

@@ -1,13 +1,13 @@
 """Building master curves: the generator of the ``table`` level (``plgafit table build``).
 
-A grid (:class:`Grid`: a0/b0, H0/b0, healing fractions and the nonlinear level's resolution)
-becomes a file in the format of the shipped ``healing/data/master_curves.json``
-(:class:`~plgafit.healing.table.MasterCurves`), which ``plgafit heal --table FILE`` reads.
-Every grid point is one run of the nonlinear level (:func:`plgafit.healing.film.simulate`),
-inside the free-slip wall at S0 = 10 a0, storing τ = ξ/V0^(1/3) at each fraction with the depth
-from the initial free surface. Fresh runs at the centres of every other cell in a0/b0 and every
-cell in H0/b0 then measure the interpolation; the file's stated error is the worst of them
-plus the resolution's own error.
+A grid (:class:`Grid`: a0/b0, H0/b0, healing fractions and the nonlinear level's resolution) becomes
+a file in the format of the shipped ``healing/levels/data/master_curves.json``
+(:class:`~plgafit.healing.levels.master_curves.MasterCurves`), which ``plgafit heal --table FILE``
+reads. Every grid point is one run of the nonlinear level
+(:func:`plgafit.healing.levels.film.simulate`), inside the free-slip wall at S0 = 10 a0, storing τ =
+ξ/V0^(1/3) at each fraction with the depth from the initial free surface. Fresh runs at the centres
+of every other cell in a0/b0 and every cell in H0/b0 then measure the interpolation; the file's
+stated error is the worst of them plus the resolution's own error.
 
 The runs are independent tasks (:mod:`plgafit.parallel`: in process, on a local Dask cluster
 or an existing one). Each finished run is appended to ``FILE.partial.jsonl`` at once (one
@@ -184,7 +184,7 @@ def _numbers(path, doc: dict, key: str) -> tuple[float, ...]:
 
 def run_case(task: tuple) -> dict:
     """One nonlinear run (a task of a build): τ at the fractions, None where it stopped."""
-    from plgafit.healing import film
+    from plgafit.healing.levels import film
 
     aspect, thickness, fractions, n, rtol = task
     t0 = time.perf_counter()
@@ -299,7 +299,7 @@ def build_table(grid: Grid, out: str | Path, *, client=None) -> dict:
     Returns the table's data (as written). Progress is logged as each run finishes.
     """
     from plgafit.atomic import write_text_atomic
-    from plgafit.healing.table import MasterCurves
+    from plgafit.healing.levels.master_curves import MasterCurves
 
     out = Path(out)
     checkpoint = out.with_name(out.name + ".partial.jsonl")

@@ -24,7 +24,7 @@ uncertainties are small (tests/healing/test_bands.py):
     with its correlation, for an Arrhenius group), all temperatures from the same draws; the
     median and the quantiles of t. 10,000 draws at 7 temperatures take a few milliseconds.
 
-The uncertain inputs and their draws are :mod:`plgafit.healing.uncertainty`'s.
+The uncertain inputs and their draws are :mod:`plgafit.healing.uncertainty.inputs`'s.
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ import math
 import numpy as np
 
 from plgafit.errors import HealingError, UsageError
-from plgafit.healing.uncertainty import (
+from plgafit.healing.uncertainty.inputs import (
     COUPLED_T_MAX,
     GL8,
     PIECE_K,

@@ -3,18 +3,18 @@
 Stokes flow is linear in γ/μ and has no intrinsic length, so the healing of a half-ellipsoidal
 pore inside a free-slip wall at S0 = 10 a0 depends on the geometry only through a0/b0 and
 H0/b0, and on time only through τ = ξ/V0^(1/3) = t γ/(μ V0^(1/3)) (paper Fig. 4a; ξ = ∫ γ/μ dt).
-``plgafit table build`` (:mod:`plgafit.healing.tablebuild`, with the grid of
-``scripts/master_curves_grid.json``) runs :func:`plgafit.healing.film.simulate` over a grid of
-a0/b0 and H0/b0 and stores, for each, τ at a fixed list of healing fractions f (the depth on
-the axis, from the initial free surface H0, has fallen to (1 − f) b0) in
-``healing/data/master_curves.json``, together with the measured error of the interpolation
+``plgafit table build`` (:mod:`plgafit.healing.levels.table_build`, with the grid of
+``scripts/master_curves_grid.json``) runs :func:`plgafit.healing.levels.film.simulate` over a grid
+of a0/b0 and H0/b0 and stores, for each, τ at a fixed list of healing fractions f (the depth on the
+axis, from the initial free surface H0, has fallen to (1 − f) b0) in
+``healing/levels/data/master_curves.json``, together with the measured error of the interpolation
 against fresh nonlinear runs off the grid.
 
 Interpolation is tricubic in (ln a0/b0, ln H0/b0, q) of ln τ, with q = −ln(1 − f), in which
 ln τ is smooth and nearly linear late in the healing. It is vectorised: one call serves any
 number of geometries and fractions (≥ 10⁵ lookups/s, see benchmarks/healing_work_precision.py).
 The grid runs from a0/b0 = 0.35, not 0.2: pores narrower than a0/b0 = 0.3 zip shut through a
-cusp that the nonlinear level does not follow (:data:`plgafit.healing.film.ASPECT_MIN`), and
+cusp that the nonlinear level does not follow (:data:`plgafit.healing.levels.film.ASPECT_MIN`), and
 at 0.3 a single run costs minutes. Cells the nonlinear level could not fill would be absent,
 and a request that needs them is outside the table.
 """
@@ -29,6 +29,7 @@ from importlib import resources
 import numpy as np
 
 from plgafit.errors import UsageError
+from plgafit.healing.levels import Level, Solution
 
 __all__ = ["MasterCurves", "datum_text", "depth_ratio", "error_estimate", "healing_tau",
            "healing_xi", "load", "read"]
@@ -107,7 +108,7 @@ class MasterCurves:
 
 @lru_cache(maxsize=1)
 def _shipped() -> MasterCurves:
-    text = resources.files("plgafit.healing").joinpath("data", _FILE).read_text("utf-8")
+    text = resources.files("plgafit.healing.levels").joinpath("data", _FILE).read_text("utf-8")
     return MasterCurves(json.loads(text))
 
 
@@ -189,3 +190,31 @@ def depth_ratio(geometry, xi, curves=None) -> np.ndarray:
     if np.any(x > tt[-1] * (1 + 1e-12)):
         raise UsageError(f"the table stops at {f[-1]:g} healing (tau = {tt[-1]:.4g})")
     return np.interp(x, tt, dd)
+
+
+def _solve(geometry, request) -> Solution:
+    curves = request.curves
+    xi = healing_xi(geometry, np.array(request.fractions), curves)
+    xi_curve = np.linspace(0.0, float(np.max(xi)), request.curve_points)
+    return Solution(xi, xi_curve, depth_ratio(geometry, xi_curve, curves), datum_text(curves),
+                    ("master curves of the nonlinear level, interpolated"
+                     + ("" if curves is None else " (a table given)"),))
+
+
+def _shape(geometry) -> str:
+    return f"a0/b0 = {1 / geometry.slope:.3g}, H0/b0 = {geometry.H0 / geometry.b0:.3g}"
+
+
+#: The level ``table``: master curves of the nonlinear level, interpolated (free-slip base,
+#: the initial datum, the wall at the table's S0).
+LEVEL = Level("table", bases=("free-slip",), datums=("initial",), profiles=False, auto=True,
+              error_estimate=lambda geometry, curves=None: error_estimate(geometry,
+                                                                          curves=curves),
+              solve=_solve,
+              accepted=lambda geometry, err, rtol: (
+                  f"the master-curve table covers {_shape(geometry)} with error {err:.2g}"),
+              rejected=lambda geometry, err, rtol: (
+                  "outside the table" if err is None else f"table error {err:.2g} > tolerance"),
+              outside=lambda geometry: (
+                  f"the master-curve table does not cover {_shape(geometry)} ({geometry.base} "
+                  "base): use --level auto (or nonlinear)"))

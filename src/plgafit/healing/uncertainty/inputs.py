@@ -5,7 +5,7 @@ E_r and the τ_m and τ_s Arrhenius groups of Eq. 2, each a block with its dof a
 its Student-t draws, the analytic gradient of ln μ(T) − ln γ (Eq. 13) and the share of each
 input. :class:`CoupledUncertainty` holds every annealed state's and the solvent kinetics' (Eq.
 14) inputs, and integrates the coupled reduced time along X(t) for all draws at once.
-:mod:`plgafit.healing.bands` turns both into bands of healing times.
+:mod:`plgafit.healing.uncertainty.bands` turns both into bands of healing times.
 """
 
 from __future__ import annotations
@@ -332,7 +332,7 @@ class CoupledUncertainty:
     def _interval(Xk: np.ndarray, gam: np.ndarray, X: np.ndarray):
         """The interval k of each X (d, m) between the row's states, its weight w there and
         γ interpolated linearly in X; beyond the last state X is held there
-        (:class:`~plgafit.healing.annealing.AnnealedMaterial`)."""
+        (:class:`~plgafit.healing.material.annealing.AnnealedMaterial`)."""
         Xc = np.clip(X, Xk[:, :1], Xk[:, -1:])
         k = np.zeros(X.shape, dtype=np.intp)
         for j in range(1, Xk.shape[1] - 1):
@@ -378,7 +378,7 @@ class CoupledUncertainty:
         target is bracketed by its piece, started with ln(γ/μ) linear in t there, and refined
         by Newton steps on the 8-point ξ of the piece's part. The kinks where a row's X
         passes a state fall inside pieces (they differ from row to row); the error this
-        leaves, against :meth:`~plgafit.healing.annealing.AnnealedMaterial.time_at`, is
+        leaves, against :meth:`~plgafit.healing.material.annealing.AnnealedMaterial.time_at`, is
         measured in tests/healing/test_annealing.py.
         """
         xi = np.atleast_1d(np.asarray(xi, dtype=float))

@@ -4,10 +4,10 @@ The validation case of the ``nonlinear`` level (PHYSICS.md §3, issue 4): the fr
 a Newtonian fluid driven by surface tension, solved by an axisymmetric boundary-integral method
 (BIM) in dimensionless form: lengths in units of a0, stresses in γ/a0, velocities in γ/μ and
 time as the reduced time ξ/a0 = γt/(η a0), for an internal void in an unbounded body, whose
-radius follows paper Eq. 7, da/dξ = −1/2 (:mod:`plgafit.healing.sphere`). It shares the
-formulation of the surface-pore solver (:mod:`plgafit.healing.film`) but not its code: its
+radius follows paper Eq. 7, da/dξ = −1/2 (:mod:`plgafit.healing.levels.sphere`). It shares the
+formulation of the surface-pore solver (:mod:`plgafit.healing.levels.film`) but not its code: its
 kernels are integrated over the azimuth by quadrature, which makes it the independent check
-of the closed-form kernels of :mod:`plgafit.healing._ring`.
+of the closed-form kernels of :mod:`plgafit.healing.levels._ring`.
 
 Formulation
 -----------

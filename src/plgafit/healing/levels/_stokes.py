@@ -2,7 +2,7 @@
 
 Given the free surface of the film (its generating curve, axis to wall), :func:`solve_velocity`
 returns the velocity of every node under the Young-Laplace traction, with γ = μ = 1 (the
-scaling of :mod:`plgafit.healing.film`, which moves the surface with it in time).
+scaling of :mod:`plgafit.healing.levels.film`, which moves the surface with it in time).
 
 Formulation
 -----------
@@ -14,7 +14,7 @@ boundary, with n the unit normal into the liquid and f = σ·n,
 
 the boundary-integral equation with the free term written through the rigid-motion identity
 ∮ T·n dS = 8π c(x0), so it holds at the corner where Γ meets W as well as on smooth parts.
-The kernels are the ring-integrated Stokeslet and stresslet of :mod:`plgafit.healing._ring`;
+The kernels are the ring-integrated Stokeslet and stresslet of :mod:`plgafit.healing.levels._ring`;
 the image carries the mirrored density (u_z, f_z change sign). On Γ, f = γ(∇·n) n is known
 and u is unknown; on W, u_r = 0 and f_z = 0 are known, and u_z and f_r are unknown. Rigid
 motions, the null space of this interior problem, are excluded by the symmetries.
@@ -27,7 +27,7 @@ Discretisation
   are no panel kinks (HEALING_NUMERICS.md, first trap). The unknown fields are quintic
   splines of their nodal values with the matching parities.
 - The wall W is meshed from the corner down to the substrate by :func:`place_nodes`, the
-  equidistribution that also places the surface nodes (:mod:`plgafit.healing.film`).
+  equidistribution that also places the surface nodes (:mod:`plgafit.healing.levels.film`).
 - Collocation at the nodes. Gauss-Legendre points on every element; for the elements near a
   target (closer than twice their length) a 12-point rule, graded as x = u⁴ towards the
   target when the target is an end of the element, which integrates the log singularity.
@@ -43,7 +43,7 @@ from scipy.interpolate import BSpline, make_interp_spline
 from scipy.sparse import csr_matrix
 
 from plgafit.errors import HealingError
-from plgafit.healing._ring import ring_kernels
+from plgafit.healing.levels._ring import ring_kernels
 
 __all__ = ["MAX_NODES", "Surface", "Wall", "place_nodes", "solve_velocity"]
 

@@ -6,10 +6,11 @@ w(r, t) expands in the Fourier-Bessel (Dini) modes of the disc with ∂w/∂r = 
     w(r, t) = c0 + Σ_n c_n J0(k_n r) e^{−s(k_n) t},   J1(k_n S0) = 0,
 
 and each mode is exact (HEALING_NUMERICS.md: on a domain truncated at S = j_{1,1}/k the J0 mode is
-exact with a free-slip wall). The k = 0 mode does not decay: the liquid volume is conserved, the
-far surface sinks by V0/(π S0²), and the depth measured from the initial free surface tends to
-c0 = V0/(π S0²) = (2/3) b0 (a0/S0)² (b0/150 at S0 = 10 a0), not to 0. The unbounded film of
-:mod:`plgafit.healing.linear` is the limit S0 → ∞; :func:`wall_effect` gives the difference.
+exact with a free-slip wall). The k = 0 mode does not decay: the liquid volume is conserved, the far
+surface sinks by V0/(π S0²), and the depth measured from the initial free surface tends to c0 =
+V0/(π S0²) = (2/3) b0 (a0/S0)² (b0/150 at S0 = 10 a0), not to 0. The unbounded film of
+:mod:`plgafit.healing.levels.small_slope` is the limit S0 → ∞; :func:`wall_effect` gives the
+difference.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from functools import lru_cache
 import numpy as np
 
 from plgafit.errors import HealingError, UsageError
-from plgafit.healing.linear import growth_factor
+from plgafit.healing.levels.small_slope import growth_factor
 
 __all__ = ["depth_ratio_bounded", "healing_times_bounded", "wall_effect"]
 
@@ -127,7 +128,7 @@ def healing_times_bounded(fractions, H_over_a0: float = math.inf, S0_over_a0: fl
 def wall_effect(fraction: float = 0.85, H_over_a0: float = math.inf,
                 S0_over_a0: float = 10.0, *, base: str = "free-slip") -> float:
     """Relative change of the healing time from an unbounded film to a wall at S0."""
-    from plgafit.healing.linear import healing_times
+    from plgafit.healing.levels.small_slope import healing_times
 
     bounded = healing_times_bounded([fraction], H_over_a0, S0_over_a0, base=base)[0]
     free = healing_times([fraction], H_over_a0, base=base)[0]
