@@ -91,6 +91,28 @@ def test_the_cli_rule_catches_an_import_of_a_healing_module(tmp_path):
     assert [m for _, m in _imports(planted)] == ["plgafit.healing.uncertainty.bands"]
 
 
+# Names that say where you are (issue 19): two modules share a name only when they are the same
+# job at two layers (an equation in models/ and its fit in fitting/), and the first line of each
+# names the other.
+def _same_names():
+    by_name: dict[str, list[Path]] = {}
+    for p in FILES:
+        if p.name != "__init__.py":
+            by_name.setdefault(p.name, []).append(p)
+    return {n: ps for n, ps in by_name.items() if len(ps) > 1}
+
+
+@pytest.mark.parametrize("name", sorted(_same_names()))
+def test_modules_of_one_name_are_one_job_at_two_layers_and_say_so(name):
+    paths = _same_names()[name]
+    for p in paths:
+        first = (ast.get_docstring(ast.parse(p.read_text(encoding="utf-8"))) or "").splitlines()
+        others = [str(o.relative_to(SRC).with_suffix("")) for o in paths if o != p]
+        assert first and all(o in first[0] for o in others), (
+            f"{p.relative_to(SRC)} shares its name with {others}: rename it, or say in its first "
+            "line that it is the same job at another layer")
+
+
 # Sizes a reader can hold (issue 19): no function body over 120 lines (its docstring aside), no
 # module over 600 lines unless it is one cohesive algorithm, named here with why.
 MAX_FUNCTION_LINES = 120

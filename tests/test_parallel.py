@@ -266,7 +266,7 @@ def test_heal_reads_a_table_given_with_table(tmp_path, capsys):
 
     from plgafit.cli import main
 
-    data = json.loads(resources.files("plgafit.healing").joinpath(
+    data = json.loads(resources.files("plgafit.healing.levels").joinpath(
         "data", "master_curves.json").read_text("utf-8"))
     data["tau"] = [[[None if v is None else 2 * v for v in row] for row in plane]
                    for plane in data["tau"]]

@@ -25,7 +25,7 @@ import pytest
 
 from plgafit.constants import ZERO_CELSIUS, R
 from plgafit.errors import LoaderError, UsageError
-from plgafit.export import FORMATS, abaqus, ansys, lsdyna, read, table, verify, write
+from plgafit.export import FORMATS, abaqus, ansys, lsdyna, read, tabular, verify, write
 from plgafit.models.prony import PronySeries
 
 E_S, E_R = 1.6e9, 1.5e6  # Table 1, Pa
@@ -264,13 +264,13 @@ def test_lsdyna_elastic_bulk_leaves_ki_blank_and_density_blank_by_default():
 
 
 def test_csv_and_json_structure():
-    text = table.write_csv(DRY)
+    text = tabular.write_csv(DRY)
     rows = list(csv.reader(io.StringIO("\n".join(
         s for s in text.splitlines() if not s.startswith("#")))))
     assert rows[0] == ["i", "E_i [Pa]", "tau_i [s]", "g_i"]
     assert [float(r[1]) for r in rows[1:]] == list(DRY.E)
     assert [float(r[2]) for r in rows[1:]] == list(DRY.tau)
-    doc = json.loads(table.write_json(WITH_FLOOR))
+    doc = json.loads(tabular.write_json(WITH_FLOOR))
     assert doc["schema_version"] == 1 and doc["format"] == "plgafit.prony"
     assert doc["temperature"] == {"value": T50, "unit": "K"}
     assert doc["E_inf"] == {"value": 1.5e4, "unit": "Pa"}
@@ -279,10 +279,10 @@ def test_csv_and_json_structure():
 
 
 def test_json_reader_converts_units_and_refuses_what_it_does_not_know():
-    doc = json.loads(table.write_json(DRY))
+    doc = json.loads(tabular.write_json(DRY))
     doc["terms"][1]["E"] = {"value": 1.5, "unit": "MPa"}
     doc["temperature"] = {"value": 50.0, "unit": "°C"}
-    back = table.read_json(json.dumps(doc))
+    back = tabular.read_json(json.dumps(doc))
     assert back.E[1] == 1.5e6 and back.temperature == pytest.approx(T50, abs=1e-12)
     for change, match in [
         ({"schema_version": 2}, "schema_version"),
@@ -290,7 +290,7 @@ def test_json_reader_converts_units_and_refuses_what_it_does_not_know():
         ({"E_inf": {"value": 0.0, "unit": "s"}}, "not a unit of pressure"),
     ]:
         with pytest.raises(LoaderError, match=match):
-            table.read_json(json.dumps({**doc, **change}))
+            tabular.read_json(json.dumps({**doc, **change}))
 
 
 @pytest.mark.parametrize("fmt, options", CASES, ids=IDS)

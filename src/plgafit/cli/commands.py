@@ -94,7 +94,7 @@ def cmd_card(args) -> int:
     from plgafit.atomic import check_output, write_all_atomic
     from plgafit.card import card_text, relate_inputs
     from plgafit.pipeline import card_report, characterize
-    from plgafit.pipeline.report import failure_report
+    from plgafit.pipeline.text_report import failure_report
 
     if not (math.isfinite(args.E_inf) and args.E_inf >= 0):
         raise UsageError(f"--E-inf must be a finite modulus >= 0 Pa, not {args.E_inf}")

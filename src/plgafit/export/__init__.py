@@ -9,8 +9,8 @@ format     module                                      what it writes
 abaqus     :mod:`plgafit.export.abaqus`                ``*ELASTIC`` + ``*VISCOELASTIC, TIME=PRONY``
 ansys      :mod:`plgafit.export.ansys`                 ``MP,EX`` ``MP,PRXY`` ``TB,PRONY`` ``TBDATA``
 lsdyna     :mod:`plgafit.export.lsdyna`                ``*MAT_GENERAL_VISCOELASTIC`` (MAT_076)
-csv        :data:`plgafit.export.table.CSV`            one row per term, header as comments
-json       :data:`plgafit.export.table.JSON`           values with units, schema version
+csv        :data:`plgafit.export.tabular.CSV`            one row per term, header as comments
+json       :data:`plgafit.export.tabular.JSON`           values with units, schema version
 =========  ==========================================  =============================
 
 :mod:`plgafit.export.verify` drives the generalized-Maxwell recursive stress update that FE codes
@@ -40,7 +40,7 @@ import os
 from collections.abc import Callable
 
 from plgafit.errors import UsageError
-from plgafit.export import abaqus, ansys, lsdyna, table
+from plgafit.export import abaqus, ansys, lsdyna, tabular
 from plgafit.models.prony import PronySeries
 
 __all__ = ["FORMATS", "SUFFIXES", "read", "write"]
@@ -50,8 +50,8 @@ FORMATS: dict[str, object] = {
     "abaqus": abaqus,
     "ansys": ansys,
     "lsdyna": lsdyna,
-    "csv": table.CSV,
-    "json": table.JSON,
+    "csv": tabular.CSV,
+    "json": tabular.JSON,
 }
 
 #: A conventional file suffix per format (ANSYS reads any name with /INPUT; .mac is usual).

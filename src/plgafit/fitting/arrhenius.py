@@ -1,4 +1,4 @@
-"""Centred Arrhenius fits of relaxation times or rates, and the fitted law as an object.
+"""The Arrhenius law as a fit: centred fits of times or rates; the equation: models/arrhenius.
 
 A time such as τ_m (paper Eq. 2, τ = τ_0 exp(Q/RT)) grows on cooling; a rate such as the
 solvent-escape constant A(T) (paper Eq. 14) falls. Both are fitted as a straight line in 1/T,

@@ -1,4 +1,4 @@
-"""Residual-solvent escape from an isothermal TGA hold (paper Eq. 14, PHYSICS.md §2).
+"""Residual-solvent escape (paper Eq. 14, PHYSICS.md §2) as a fit; the equation: models/solvent.
 
 The weight lost during the hold is fitted with
 

@@ -19,7 +19,7 @@ import numpy as np
 
 from plgafit.constants import MAX_TIME, ZERO_CELSIUS
 from plgafit.errors import LoaderError, UsageError
-from plgafit.io.history import read_history
+from plgafit.io.user_tables import read_history
 
 if TYPE_CHECKING:
     from plgafit.healing.material.flow import FlowLaw
@@ -83,7 +83,7 @@ class TemperatureHistory:
         Raises
         ------
         LoaderError
-            For a file :func:`plgafit.io.history.read_history` refuses, or breakpoints that are
+            For a file :func:`plgafit.io.user_tables.read_history` refuses, or breakpoints that are
             not a history (times not starting at 0 or decreasing, temperatures at or below 0 K).
         """
         times, temperatures = read_history(path)

@@ -1,4 +1,4 @@
-"""Thermally activated relaxation times (paper Eqs. 1-2), evaluated in log space.
+"""The Arrhenius law as an equation (paper Eqs. 1-2), in log space; its fit: fitting/arrhenius.
 
 A pre-exponential such as τ_m0 = 6.4e-32 s is meaningless on its own: it is almost perfectly
 anti-correlated with the activation energy Q. Fitters therefore work with the centred form

@@ -1,4 +1,4 @@
-"""Residual-solvent escape during an isothermal TGA hold (paper Eq. 14)."""
+"""Residual-solvent escape (paper Eq. 14) as an equation; its fit: fitting/solvent."""
 
 from __future__ import annotations
 

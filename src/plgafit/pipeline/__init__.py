@@ -1,7 +1,7 @@
 """Named workflows that the CLI and notebooks call: files → fits → card → consumers.
 
 The workflows live here; :mod:`plgafit.pipeline.sections` turns fits into card sections and
-:mod:`plgafit.pipeline.report` writes the human report.
+:mod:`plgafit.pipeline.text_report` writes the human report.
 """
 
 from __future__ import annotations
@@ -26,7 +26,6 @@ from plgafit.errors import (
     UsageError,
 )
 from plgafit.io import iter_data_files, load
-from plgafit.pipeline.report import card_report
 from plgafit.pipeline.sections import (
     build_sections,
     card_arrhenius,
@@ -36,6 +35,7 @@ from plgafit.pipeline.sections import (
     shear_viscosity_entry,
     welch_dof,
 )
+from plgafit.pipeline.text_report import card_report
 
 logger = logging.getLogger(__name__)
 

@@ -314,7 +314,7 @@ def fit_healing_times(path: str | os.PathLike, geometry: PoreGeometry, *, healed
     :func:`plgafit.fitting.healing.fit_healing` (``Q`` fixed if given).
     """
     from plgafit.fitting.healing import fit_healing
-    from plgafit.io.history import read_columns
+    from plgafit.io.user_tables import read_columns
 
     cols = read_columns(path, {"temperature": "temperature", "time": "time",
                                "stderr": "time", "healed": None},

@@ -98,11 +98,11 @@ def quantity_table(card: dict):
 
 def summary_table(card: dict):
     """The quantities a lab reads first, in words: those of the text report
-    (:mod:`plgafit.pipeline.report`), each Arrhenius law as its Q and its value at T_ref, and
+    (:mod:`plgafit.pipeline.text_report`), each Arrhenius law as its Q and its value at T_ref, and
     the shear viscosity μ that heals pores."""
     import pandas as pd
 
-    from plgafit.pipeline.report import _DISPLAY, _GROUPS, _get
+    from plgafit.pipeline.text_report import _DISPLAY, _GROUPS, _get
 
     rows = []
     for path, label, _, _ in _DISPLAY:

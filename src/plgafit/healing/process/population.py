@@ -210,7 +210,7 @@ class PorePopulation:
             Without a film thickness or particle radius, or with both.
         """
         from plgafit.errors import LoaderError
-        from plgafit.io.history import read_columns
+        from plgafit.io.user_tables import read_columns
 
         spec = {"a0": "length", "b0": "length", "volume": "volume", "aspect": None,
                 "count": None, "weight": None, "h0": "length", "radius": "length",
