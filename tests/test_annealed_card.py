@@ -90,7 +90,7 @@ def test_an_anneal_out_of_range_is_a_usage_error():
 
 
 def test_the_script_reproduces_the_shipped_annealed_data(tmp_path):
-    # as for data/plga-dry (tests/test_cli.py): the same text between the numbers, and the
+    # as for data/plga-dry (tests/cli/test_cli.py): the same text between the numbers, and the
     # numbers to rel 1e-12 (an ulp of numpy's exp between builds, far below the 7e-5 noise)
     import importlib.util
     import re

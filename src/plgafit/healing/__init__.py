@@ -7,27 +7,33 @@ traction γ(κ1 + κ2) on the free surface (PHYSICS.md §3, paper §1.2.2-1.2.3)
 through the reduced time ξ = ∫ γ/μ dt (:mod:`plgafit.healing.history`), so each level below
 computes a dimensionless solution once and any temperature history is a quadrature.
 
-Levels (``level=``):
+Levels (``level=``), each a module of :mod:`plgafit.healing.levels` with its ``LEVEL``, found
+through the registry :data:`plgafit.vocabulary.LEVEL_MODULES`; ``auto`` tries them in its order,
+cheapest first, and takes the first whose estimated error for the pore is below ``rtol``:
 
-``sphere``
-    The internal spherical void of Eq. 7, exact.
 ``linear``
-    Small-slope theory by Hankel transform (:mod:`plgafit.healing.levels.small_slope`): exact as
-    b0/a0 → 0, for any initial profile (:mod:`plgafit.healing.levels.profiles`); free-slip or
-    no-slip base; an unbounded film, whose far surface stays at H0. A viscoelastic film, given as a
-    Prony series, heals by the correspondence principle
-    (:mod:`plgafit.healing.levels.correspondence`).
-``nonlinear``
-    The full free-boundary problem by an axisymmetric boundary-integral method
-    (:mod:`plgafit.healing.levels.film`): any slope for a0/b0 >= 0.3, free-slip substrate, free-slip
-    wall at S0.
+    Small-slope theory by Hankel transform (:mod:`~plgafit.healing.levels.small_slope`): exact
+    as b0/a0 → 0, for any initial profile (:mod:`~plgafit.healing.levels.profiles`); free-slip
+    or no-slip base; an unbounded film, whose far surface stays at H0. A viscoelastic film,
+    given as a Prony series, heals by the correspondence principle
+    (:mod:`~plgafit.healing.levels.correspondence`).
 ``table``
     Master curves precomputed with ``nonlinear`` and interpolated
-    (:mod:`plgafit.healing.levels.master_curves`).
+    (:mod:`~plgafit.healing.levels.master_curves`).
 ``thinfilm``
     Long-wave theory of a wide pore in a thin film, a0/H0 >= 5
-    (:mod:`plgafit.healing.levels.thinfilm`): a stretching sheet on a free-slip base, lubrication on
-    a no-slip one; any depth up to the film's.
+    (:mod:`~plgafit.healing.levels.thinfilm`): a stretching sheet on a free-slip base,
+    lubrication on a no-slip one; any depth up to the film's.
+``nonlinear``
+    The full free-boundary problem by an axisymmetric boundary-integral method
+    (:mod:`~plgafit.healing.levels.nonlinear`, solved by :mod:`~plgafit.healing.levels.film`):
+    any slope for a0/b0 >= 0.3, free-slip substrate, free-slip wall at S0.
+``sphere``
+    The internal spherical void of Eq. 7, exact; asked for by name only.
+
+The material laws are :mod:`plgafit.healing.material`, the temperature histories
+:mod:`plgafit.healing.history`, the bands :mod:`plgafit.healing.uncertainty`, and populations
+and process design :mod:`plgafit.healing.process`.
 
 Depth datum (PHYSICS.md §5). With the wall at S0 the far surface sinks by V0/(π S0²) as the
 pore fills. The depth is measured on the axis from the initial free surface z = H0 by default

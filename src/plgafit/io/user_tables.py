@@ -1,6 +1,7 @@
-"""A temperature history as a CSV: the process a film goes through, for ``plgafit heal --history``.
+"""The small CSVs a user writes: a temperature history (``plgafit heal --history``), and the
+columns of observed healing times and pore populations (:func:`read_columns`).
 
-Two columns, ``time`` and ``temperature``, each with its unit in the header (``time [min]``,
+A history has two columns, ``time`` and ``temperature``, each with its unit in the header (``time [min]``,
 ``temperature [°C]``), one row per breakpoint of the piecewise-linear T(t); ``#`` lines and
 blank lines are skipped. The encoding is read as for every text export (:mod:`plgafit.io._text`).
 """
