@@ -115,19 +115,13 @@ def test_synth_reproduces_the_shipped_example_dataset(tmp_path, capsys):
         (["export-prony", "CARD", "--format", "csv", "-o", "/nonexistent-dir/p.csv"], 1),
     ],
 )
-def test_bad_arguments_and_outputs_are_one_line(tmp_path, capsys, argv, code):
+def test_bad_arguments_and_outputs_are_one_line(tmp_path, capsys, argv, code, example):
+    from plgafit.card import write_card
     from tests.conftest import EXAMPLE
 
     card = tmp_path / "card.json"
     if "CARD" in argv:
-        import warnings
-
-        from plgafit.errors import PlgafitWarning
-
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", PlgafitWarning)
-            assert main(["card", str(EXAMPLE), "-o", str(card)]) == 0
-        capsys.readouterr()
+        write_card(example.card(), card)   # the session's card: no re-fit per case
     argv = [str(EXAMPLE) if a == "DATA" else str(card) if a == "CARD" else
             str(tmp_path / a) if a == "card.json" else a for a in argv]
     assert main(argv) == code
