@@ -252,6 +252,39 @@ def test_bands_of_the_fully_annealed_state_come_from_its_own_uncertainties(annea
     assert band["low_s"]["95"][0] < t < band["high_s"]["95"][0]
 
 
+@pytest.mark.slow  # nested adaptive quadrature: a reference computed from scratch
+def test_the_coupled_time_along_a_ramp_solves_the_integral_it_states(material):
+    from scipy.integrate import IntegrationWarning, quad
+    from scipy.optimize import brentq
+
+    h = TemperatureHistory.ramp(ZERO_CELSIUS + 20.0, 0.01, ZERO_CELSIUS + 70.0)
+    end = h.times[-1]
+
+    def A(t):
+        return float(material.kinetics.rate(h.temperature(t)))
+
+    def exposure(t):  # ∫A dt by adaptive quadrature, held after the ramp
+        inside = quad(A, 0.0, min(t, end), epsabs=0.0, epsrel=1e-12, limit=400)[0]
+        return inside + A(end) * max(t - end, 0.0)
+
+    def rate(t):
+        X = -math.expm1(-exposure(t))
+        return math.exp(float(material.ln_rate(h.temperature(t), X)))
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ExtrapolationWarning)
+        # quad says when rounding keeps it from its 1e-11: still a thousand times below 1e-8
+        warnings.simplefilter("ignore", IntegrationWarning)
+        for xi in (3e-8, _xi85(2.5e-6)):
+            t = material.time_at(h, xi)[0]
+            ref = brentq(lambda s, xi=xi: quad(rate, 0.0, s, epsabs=0.0, epsrel=1e-11,
+                                               limit=400)[0] - xi, 0.9 * t, 1.1 * t,
+                         rtol=1e-13)
+            # inside a piece (at most 0.25 K of the ramp) ∫A dt is taken with A exponential in
+            # t: measured 1.5e-9 at worst; the pieces' starts are the history's exact ∫A dt
+            assert t == pytest.approx(ref, rel=1e-8)
+
+
 # ---- bands of the coupled prediction (issue 11 §3 with §1.4) ---------------------------------
 
 def _card_of_draw(card: dict, model, row: np.ndarray) -> dict:
@@ -281,8 +314,9 @@ def _card_of_draw(card: dict, model, row: np.ndarray) -> dict:
 
 
 def test_coupled_times_of_any_draw_are_the_scalar_coupled_solution(annealed_card):
-    """The vectorised quadrature of the bands against AnnealedMaterial.time_at (Brent's method
-    on pieces cut exactly at every kink) for the card's values and for drawn materials, whose
+    """The bands' draws on pieces shared by all rows, against AnnealedMaterial.time_at (the same
+    integrator for one material, on pieces cut exactly at its own kinks and checked against
+    adaptive quadrature above and below) for the card's values and for drawn materials, whose
     states' order in X and solvent rate differ from the card's."""
     from plgafit.healing.material.annealing import AnnealedMaterial
     from plgafit.healing.uncertainty.inputs import CoupledUncertainty

@@ -18,7 +18,7 @@ import pytest
 
 from plgafit.card import write_card
 from plgafit.cli import main
-from plgafit.constants import R, ZERO_CELSIUS
+from plgafit.constants import ZERO_CELSIUS, R
 from plgafit.errors import OutputError, PlgafitWarning, UsageError
 from plgafit.healing import FlowLaw, PoreGeometry
 from plgafit.pipeline.prediction import (
@@ -122,7 +122,7 @@ def test_design_writes_its_files_together_and_refuses_an_input_before_any_work(e
     assert hold[1] < hold[0]
     # an output that is not a regular file is refused before any draw, and nothing is written
     (tmp_path / "e" / "design.json").mkdir(parents=True)
-    with pytest.raises(OutputError, match="design.json"):
+    with pytest.raises(OutputError, match=r"design\.json"):
         design(card, pores, temperatures=temps, output=tmp_path / "e", draws=200)
     assert not (tmp_path / "e" / "window.csv").exists()
 

@@ -1,8 +1,8 @@
 """The small CSVs a user writes: a temperature history (``plgafit heal --history``), and the
 columns of observed healing times and pore populations (:func:`read_columns`).
 
-A history has two columns, ``time`` and ``temperature``, each with its unit in the header (``time [min]``,
-``temperature [°C]``), one row per breakpoint of the piecewise-linear T(t); ``#`` lines and
+A history has two columns, ``time`` and ``temperature``, each with its unit in the header (``time
+[min]``, ``temperature [°C]``), one row per breakpoint of the piecewise-linear T(t); ``#`` lines and
 blank lines are skipped. The encoding is read as for every text export (:mod:`plgafit.io._text`).
 """
 

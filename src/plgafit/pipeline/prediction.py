@@ -123,7 +123,7 @@ def predict(geometry: PoreGeometry, *, card: dict | None = None, law: FlowLaw | 
             time_budget: float | None = 600.0, table: str | os.PathLike | None = None,
             bands: Sequence[float] = (), band_method: str = "mc", draws: int = 10_000,
             seed: int | None = 0, assume: dict[str, float] | None = None,
-            extrapolate: bool = False,
+            extrapolate: bool = False, curve: bool = True,
             progress: Callable[[float], None] | None = None) -> HealingPrediction:
     """The healing times of one pore from a card (or a flow law), along isothermal holds at
     ``temperatures`` (K) or along one ``history``.
@@ -152,6 +152,10 @@ def predict(geometry: PoreGeometry, *, card: dict | None = None, law: FlowLaw | 
         without one.
     extrapolate
         Compute at temperatures outside the material's plausible range.
+    curve
+        Give each entry its healing curve (``curve``: times and depths); without it only the
+        fractions' times are computed (in the coupled mode, one integration instead of one
+        over the curve's 200 points).
     progress
         Called with the done fraction of a long (nonlinear) run.
 
@@ -188,6 +192,8 @@ def predict(geometry: PoreGeometry, *, card: dict | None = None, law: FlowLaw | 
         out.results.append(res)
         entry = {"temperature_C": None if T is None else round(T - ZERO_CELSIUS, 6),
                  **res.summary()}
+        if not curve:
+            del entry["curve"]
         if law.T_range is not None:
             # stated with the result, not only on stderr (issue 18 §5)
             entry["extrapolated"] = law.extrapolated(hist.temperatures if T is None else [T])
@@ -213,15 +219,16 @@ def _apply_annealing(entry: dict, mode: str, annealed, law, history, res) -> Non
                           "notes": annealed.check(history)}
     if mode != "coupled":
         return
-    curve_t = np.asarray(entry["curve"]["t_s"])
+    curve_t = np.asarray(entry["curve"]["t_s"]) if "curve" in entry else np.zeros(0)
     on = curve_t > 0
     xi = np.concatenate([np.asarray(res.xi), history.xi(law, curve_t[on])])
     times = annealed.time_at(history, xi)  # one integration for the fractions and the curve
     for h, t in zip(entry["healing"], times[:len(res.xi)], strict=True):
         h["t_s"] = float(t)
-    coupled = np.zeros_like(curve_t)
-    coupled[on] = times[len(res.xi):]
-    entry["curve"]["t_s"] = coupled.tolist()
+    if "curve" in entry:
+        coupled = np.zeros_like(curve_t)
+        coupled[on] = times[len(res.xi):]
+        entry["curve"]["t_s"] = coupled.tolist()
     entry["material"] = dict(entry["material"], definition=_COUPLED_DEFINITION)
 
 

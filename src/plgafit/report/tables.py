@@ -208,7 +208,7 @@ def healing_table(card: dict, temperatures_C=HEALING_TEMPERATURES_C, *, seed: in
         for mode in modes:
             run = predict(pore, card=card, temperatures=T.tolist(), fractions=(0.85,),
                           mode=mode, bands=(68, 95), draws=DRAWS[mode], seed=seed,
-                          extrapolate=True)
+                          extrapolate=True, curve=False)
             for t, entry in zip(T, run.entries, strict=True):
                 band = entry["band"]
                 band_notes += band["notes"]

@@ -26,6 +26,7 @@ from plgafit.card.reader import read
 from plgafit.constants import ZERO_CELSIUS
 from plgafit.errors import ExtrapolationWarning, HealingError, UsageError
 from plgafit.healing.history import TemperatureHistory, celsius_span
+from plgafit.healing.material import coupled
 from plgafit.healing.material.flow import LN_VISCOSITY_MAX, FlowLaw
 from plgafit.models.arrhenius import ln_tau
 from plgafit.models.solvent import fraction_lost
@@ -113,10 +114,6 @@ class SolventKinetics:
         return float(fraction_lost(float(self.rate(T)) * 3600.0 * hours))
 
 
-# Gauss-Legendre nodes for the coupled quadrature (see AnnealedMaterial.xi)
-_GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
-#: Longest healing time the coupled integration follows, s (about 300 years).
-_T_MAX = 1e10
 
 
 @dataclass(frozen=True)
@@ -206,54 +203,63 @@ class AnnealedMaterial:
                          f"{', '.join(below)}: those states' laws are extrapolated below Tg")
         return notes
 
-    def _segment(self, history, a: float, b: float) -> float:
-        """∫_a^b γ/μ dt along the coupled state, 8-point Gauss-Legendre."""
-        half = 0.5 * (b - a)
-        t = 0.5 * (a + b) + half * _GL_X
-        X = self.kinetics.lost(history, t)
-        return float(half * np.dot(np.exp(self.ln_rate(history.temperature(t), X)), _GL_W))
-
     def time_at(self, history: TemperatureHistory, xi_target) -> np.ndarray:
         """Times (s) at which ξ(t) = ∫ γ(X)/μ(T, X) dt reaches each target (m), with X(t) the
         solvent state along ``history`` (Eq. 14 kinetics): the coupled prediction (§1.4).
 
-        ξ is integrated over geometric time intervals (ratio 1.05 from 1e-3 s, finer than the
-        rate changes), cut at every kink of the integrand: the history's breakpoints and the
-        times X(t) passes a state (where the interpolation in X turns). Each piece is smooth and
-        integrated by 8-point Gauss-Legendre; a target is found inside its piece by Brent's
-        method.
-        """
-        from scipy.optimize import brentq
+        One row of the coupled integrator (:func:`plgafit.healing.material.coupled.times`),
+        the one the bands' draws use, on pieces of ratio
+        :data:`~plgafit.healing.material.coupled.RATIO_ONE` cut at every kink of the
+        integrand: the history's breakpoints and the times X(t) passes a state (where the
+        interpolation in X turns), so each piece is smooth.
 
+        Raises
+        ------
+        HealingError
+            Where a target is not reached within
+            :data:`~plgafit.healing.material.coupled.T_MAX`.
+        """
         targets = np.atleast_1d(np.asarray(xi_target, dtype=float))
         if not np.all(np.isfinite(targets) & (targets > 0)):
             raise UsageError("reduced times must be finite and > 0")
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ExtrapolationWarning)
             passes = history.time_at(self.kinetics, -np.log1p(-np.asarray(self.X[1:])))
-            kinks = sorted({float(t) for t in (*passes, *history.times) if t > 0})
-            t0 = min([1e-3, *kinks])
-            edges, cum = [0.0, t0], [0.0, self._segment(history, 0.0, t0)]
-            order = np.argsort(targets)
-            out = np.empty_like(targets)
-            j = 0
-            while j < order.size:
-                x = targets[order[j]]
-                while cum[-1] < x:
-                    if edges[-1] > _T_MAX:
-                        raise HealingError(f"the coupled prediction does not reach "
-                                           f"ξ = {x:.3g} m within {_T_MAX:.0e} s")
-                    a = edges[-1]
-                    b = next((k for k in kinks if a < k < a * 1.05), a * 1.05)
-                    edges.append(b)
-                    cum.append(cum[-1] + self._segment(history, a, b))
-                k = int(np.searchsorted(cum, x)) - 1
-                a, base = edges[k], cum[k]
-                out[order[j]] = brentq(lambda s, a=a, base=base, x=x:
-                                       base + self._segment(history, a, s) - x,
-                                       a, edges[k + 1], xtol=1e-12, rtol=1e-13)
-                j += 1
+            a, b = coupled.pieces(history, coupled.RATIO_ONE, passes)
+            out = coupled.times(_OneMaterial(self), targets, history, a, b)[0]
+        late = ~np.isfinite(out)
+        if late.any():
+            raise HealingError(f"the coupled prediction does not reach ξ = "
+                               f"{targets[late][0]:.3g} m within {coupled.T_MAX:.0e} s")
         return out
+
+
+class _OneMaterial:
+    """An :class:`AnnealedMaterial` as one row of the coupled integrator
+    (:class:`plgafit.healing.material.coupled.Rows`)."""
+
+    def __init__(self, material: AnnealedMaterial) -> None:
+        self.material = material
+        self.Xk = np.asarray([material.X], dtype=float)
+        self.gam = np.asarray([[law.gamma for law in material.laws]], dtype=float)
+
+    def ln_A(self, T) -> np.ndarray:
+        T = np.asarray(T, dtype=float)
+        return np.atleast_2d(ln_tau(T, *self.material.kinetics.rate_law))
+
+    def ln_mu(self, T) -> np.ndarray:
+        T = np.asarray(T, dtype=float)
+        if T.ndim == 1:
+            return np.stack([law.ln_viscosity(T) for law in self.material.laws])[None]
+        return np.stack([law.ln_viscosity(T) for law in self.material.laws], axis=1)
+
+    def exposure(self, history, t) -> np.ndarray:
+        """∫A dt from 0 to each time ``t``, exact for holds and by the history's own quadrature
+        of ramps (:meth:`~plgafit.healing.history.TemperatureHistory.integral`)."""
+        return np.atleast_2d(history.integral(self.material.kinetics, t))
+
+    def subset(self, rows) -> _OneMaterial:
+        return self
 
 
 def annealing_mode(card: dict | None, mode: str | None = None

@@ -35,13 +35,9 @@ import math
 import numpy as np
 
 from plgafit.errors import HealingError, UsageError
-from plgafit.healing.uncertainty.inputs import (
-    COUPLED_T_MAX,
-    GL8,
-    PIECE_K,
-    CoupledUncertainty,
-    MaterialUncertainty,
-)
+from plgafit.healing.material.coupled import GL8, PIECE_K
+from plgafit.healing.material.coupled import T_MAX as COUPLED_T_MAX
+from plgafit.healing.uncertainty.inputs import CoupledUncertainty, MaterialUncertainty
 
 __all__ = ["BANDS", "MAX_EXACT_SHARE", "assume_stderrs", "check_exact", "coupled_time_bands",
            "healing_time_bands", "history_time_bands"]

@@ -18,18 +18,12 @@ import numpy as np
 
 from plgafit.card.reader import read
 from plgafit.errors import HealingError, UsageError
+from plgafit.healing.material import coupled
 from plgafit.models.arrhenius import ln_tau, ln_tau_jacobian
 from plgafit.models.solvent import fraction_lost
 from plgafit.models.viscoelastic import ln_shear_viscosity, ln_shear_viscosity_jacobian
 
-__all__ = ["COUPLED_T_MAX", "GL8", "PIECE_K", "CoupledUncertainty", "MaterialUncertainty"]
-
-#: Widest temperature step (K) of one piece of a ramp in :func:`history_time_bands`: γ/μ
-#: changes by e^(Q/RT² · 0.25 K) ≈ 1.06 at most across it, so ξ interpolated linearly in time
-#: inside a piece is off by under 1 % of that piece's own share.
-PIECE_K = 0.25
-#: The 8-point Gauss-Legendre rule of every piece (nodes on [-1, 1], weights).
-GL8 = np.polynomial.legendre.leggauss(8)
+__all__ = ["CoupledUncertainty", "MaterialUncertainty"]
 
 
 @dataclass(frozen=True)
@@ -223,12 +217,6 @@ class MaterialUncertainty:
         return self.ln_t_shift(self.mean, T), np.sqrt(var), nu
 
 
-#: Geometric ratio of the time pieces of the coupled bands' quadrature: γ/μ and X are smooth
-#: over a factor 1.25 in time, which 8 Gauss-Legendre points integrate to ~1e-6 away from the
-#: kinks at the states (measured in tests/healing/test_annealing.py).
-_COUPLED_RATIO = 1.25
-#: Longest healing time the coupled bands follow, s (as the coupled prediction).
-COUPLED_T_MAX = 1e10
 
 
 @dataclass(frozen=True)
@@ -328,153 +316,37 @@ class CoupledUncertainty:
                           for m, off in zip(self.states, self.offsets[:-1], strict=True)], axis=1)
         return np.take_along_axis(ln_mu, order[:, :, None], axis=1)
 
-    @staticmethod
-    def _interval(Xk: np.ndarray, gam: np.ndarray, X: np.ndarray):
-        """The interval k of each X (d, m) between the row's states, its weight w there and
-        γ interpolated linearly in X; beyond the last state X is held there
-        (:class:`~plgafit.healing.material.annealing.AnnealedMaterial`)."""
-        Xc = np.clip(X, Xk[:, :1], Xk[:, -1:])
-        k = np.zeros(X.shape, dtype=np.intp)
-        for j in range(1, Xk.shape[1] - 1):
-            k += Xc >= Xk[:, j:j + 1]
-        # per interval: its start, 1/width, γ at its start and γ's rise, by flat index
-        flat = k + (Xk.shape[1] - 1) * np.arange(X.shape[0])[:, None]
-        width = np.diff(Xk, axis=1)
-        # two states a draw puts at the same X (both anneals saturated): the later one holds
-        inv = np.divide(1.0, width, out=np.zeros_like(width), where=width > 0)
-        w = (Xc - np.take(Xk[:, :-1], flat)) * np.take(inv, flat)
-        return k, w, np.take(gam[:, :-1], flat) + np.take(np.diff(gam, axis=1), flat) * w
-
-    @staticmethod
-    def _solvent_partial(ln_A_a, ln_A, dt):
-        """∫ A dt over dt from a, A exponential in t between ln A(a) and ln A (exact for a
-        hold)."""
-        dln = ln_A - ln_A_a
-        with np.errstate(invalid="ignore", divide="ignore"):
-            return np.exp(ln_A_a) * np.where(np.abs(dln) > 1e-12, np.expm1(dln) / dln, 1.0) * dt
-
-    def _ln_rate_at(self, p, states, t, t_a, S_a, history) -> np.ndarray:
-        """ln(γ/μ) at each row's own times ``t`` (d, m), inside the piece starting at t_a (d,)
-        where ∫A dt is S_a (d,)."""
-        Xk, gam, order = states
-        T = history.temperature(t)
-        ln_A = self._ln_A(p, T)
-        ln_A_a = self._ln_A(p, history.temperature(t_a)[:, None])
-        X = fraction_lost(S_a[:, None] + self._solvent_partial(ln_A_a, ln_A, t - t_a[:, None]))
-        k, w, g = self._interval(Xk, gam, X)
-        ln_mu = self._ln_mu(p, T, order)
-        mu_lo = np.take_along_axis(ln_mu, k[:, None], axis=1)[:, 0]
-        mu_hi = np.take_along_axis(ln_mu, k[:, None] + 1, axis=1)[:, 0]
-        return np.log(g) - (mu_lo + (mu_hi - mu_lo) * w)
-
     def times(self, p: np.ndarray, xi, history) -> np.ndarray:
-        """Each parameter row's coupled time (s) to each ξ_f, shape (rows, fractions).
-
-        ξ(t) = ∫ γ(X)/μ(T, X) dt (the reduced time of PHYSICS.md §3, along the coupled state)
-        for all rows at once: geometric time pieces (ratio 1.25 from 1e-3 s, cut at the history's
-        breakpoints and every 0.25 K of a ramp), 8-point Gauss-Legendre in each, with
-        X(t) = 1 − exp(−∫A dt) and ∫A dt exact for A exponential in t within a piece. The
-        pieces are taken a few at a time until every row has reached the last target. A
-        target is bracketed by its piece, started with ln(γ/μ) linear in t there, and refined
-        by Newton steps on the 8-point ξ of the piece's part. The kinks where a row's X
-        passes a state fall inside pieces (they differ from row to row); the error this
-        leaves, against :meth:`~plgafit.healing.material.annealing.AnnealedMaterial.time_at`, is
-        measured in tests/healing/test_annealing.py.
+        """Each parameter row's coupled time (s) to each ξ_f, shape (rows, fractions), by the
+        one coupled integrator (:func:`plgafit.healing.material.coupled.times`) on pieces of
+        ratio :data:`~plgafit.healing.material.coupled.RATIO_DRAWS`, shared by the rows: the
+        kinks where a row's X passes a state fall inside pieces (they differ from row to row);
+        the error this leaves, against the card's own solution cut at its kinks, is measured
+        in tests/healing/test_annealing.py.
         """
-        xi = np.atleast_1d(np.asarray(xi, dtype=float))
-        a, b = _coupled_pieces(history)
-        out = np.empty((p.shape[0], xi.size))
-        # rows a block at a time: a block's arrays hold under 4e6 numbers
-        size = max(1, int(4e6 // (10 * _PIECES_AT_ONCE)))
-        for i in range(0, p.shape[0], size):
-            out[i:i + size] = self._block_times(p[i:i + size], xi, a, b, history)
-        return out
-
-    def _block_times(self, p, xi, a_all, b_all, history) -> np.ndarray:
-        d = p.shape[0]
-        states = self._states(p)
-        Xk, gam, order = states
-        gx, gw = GL8
-        r = np.arange(d)
-        out = np.full((d, xi.size), np.nan)
-        S_end, cum_end = np.zeros(d), np.zeros(d)
-        for c in range(0, a_all.size, _PIECES_AT_ONCE):
-            a, b = a_all[c:c + _PIECES_AT_ONCE], b_all[c:c + _PIECES_AT_ONCE]
-            P, half = a.size, 0.5 * (b - a)
-            # per piece: its start, the 8 nodes and its end (the ends carry no weight)
-            tp = np.concatenate([a[:, None], 0.5 * (a + b)[:, None] + half[:, None] * gx,
-                                 b[:, None]], axis=1)                              # (P, 10)
-            wp = np.concatenate([np.zeros((P, 1)), half[:, None] * gw, np.zeros((P, 1))],
-                                axis=1)
-            T_u, inv = np.unique(history.temperature(tp), return_inverse=True)
-            inv = inv.ravel()
-            # ∫A dt to every point, piece by piece
-            ln_A = self._ln_A(p, T_u)[:, inv].reshape(d, P, -1)
-            part = self._solvent_partial(ln_A[:, :, :1], ln_A, tp - tp[:, :1])
-            S0 = S_end[:, None] + np.concatenate(
-                [np.zeros((d, 1)), np.cumsum(part[:, :, -1], axis=1)[:, :-1]], axis=1)
-            X = fraction_lost(S0[:, :, None] + part).reshape(d, -1)
-            k, w, g = self._interval(Xk, gam, X)
-            ln_mu = self._ln_mu(p, T_u, order)                                     # (d, K, u)
-            mu_lo, mu_hi = ln_mu[r[:, None], k, inv[None, :]], ln_mu[r[:, None], k + 1, inv]
-            ln_r = (np.log(g) - (mu_lo + (mu_hi - mu_lo) * w)).reshape(d, P, -1)
-            cum = cum_end[:, None] + np.cumsum(np.einsum("dpk,pk->dp", np.exp(ln_r), wp), axis=1)
-            for j, x in enumerate(xi):
-                rows = np.flatnonzero(np.isnan(out[:, j]) & (cum[:, -1] >= x))
-                if rows.size:
-                    out[rows, j] = self._solve_in_piece(
-                        p[rows], _subset(states, rows), x, cum[rows], cum_end[rows],
-                        ln_r[rows], tp, S0[rows], history)
-            S_end, cum_end = S0[:, -1] + part[:, -1, -1], cum[:, -1]
-            if not np.isnan(out).any():
-                return out
-        # a draw slower than COUPLED_T_MAX (a tail of Student t draws): beyond every band
-        # that it does not decide (coupled_time_bands refuses a band it would)
-        return np.where(np.isnan(out), np.inf, out)
-
-    def _solve_in_piece(self, p, states, x, cum, cum_before, ln_r, tp, S0, history):
-        """The time each row's ξ reaches ``x`` inside the chunk where it does."""
-        gx, gw = GL8
-        r = np.arange(p.shape[0])
-        kp = np.argmax(cum >= x, axis=1)
-        prev = np.where(kp > 0, cum[r, np.maximum(kp - 1, 0)], cum_before)
-        t0, t1 = tp[kp, 0], tp[kp, -1]
-        ln_ra, ln_rb = ln_r[r, kp, 0], ln_r[r, kp, -1]
-        need = x - prev
-        beta = (ln_rb - ln_ra) / (t1 - t0)
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            s = t0 + np.where(np.abs(beta * (t1 - t0)) > 1e-9,
-                              np.log1p(beta * need / np.exp(ln_ra)) / beta,
-                              need / np.exp(ln_ra))
-        s = np.clip(np.nan_to_num(s, nan=t1), t0, t1)
-        for _ in range(_NEWTON_STEPS):
-            # ξ over [t0, s] by 8-point Gauss-Legendre, and the rate at s
-            h = 0.5 * (s - t0)
-            nodes = np.concatenate([(t0 + h)[:, None] + h[:, None] * gx, s[:, None]], axis=1)
-            lr = self._ln_rate_at(p, states, nodes, t0, S0[r, kp], history)
-            F = h * (np.exp(lr[:, :-1]) @ gw) - need
-            s = np.clip(s - F / np.exp(lr[:, -1]), t0, t1)
-        return s
+        a, b = coupled.pieces(history, coupled.RATIO_DRAWS)
+        return coupled.times(_Draws(self, p), xi, history, a, b)
 
 
-def _subset(states, rows):
-    return tuple(s[rows] for s in states)
+@dataclass
+class _Draws:
+    """Parameter rows of a :class:`CoupledUncertainty` as the materials of the coupled
+    integrator (:class:`plgafit.healing.material.coupled.Rows`)."""
 
+    model: CoupledUncertainty
+    p: np.ndarray
+    states: tuple | None = None
 
-#: Time pieces of the coupled quadrature evaluated at once.
-_PIECES_AT_ONCE = 16
-#: Newton steps that refine each coupled time inside its piece (from a start within ~1e-3).
-_NEWTON_STEPS = 3
+    def __post_init__(self) -> None:
+        if self.states is None:
+            self.states = self.model._states(self.p)
+        self.Xk, self.gam, self.order = self.states
 
+    def ln_A(self, T) -> np.ndarray:
+        return self.model._ln_A(self.p, T)
 
-def _coupled_pieces(history) -> tuple[np.ndarray, np.ndarray]:
-    """Starts and ends (s) of the coupled quadrature's pieces, up to :data:`COUPLED_T_MAX`."""
-    t = np.asarray(history.times, dtype=float)
-    T = np.asarray(history.temperatures, dtype=float)
-    n = math.ceil(math.log(COUPLED_T_MAX / 1e-3) / math.log(_COUPLED_RATIO))
-    cuts = [np.r_[0.0, 1e-3 * _COUPLED_RATIO ** np.arange(n + 1)], t]
-    for a, b, Ta, Tb in zip(t[:-1], t[1:], T[:-1], T[1:], strict=True):
-        if b > a and Tb != Ta:
-            cuts.append(np.linspace(a, b, max(2, math.ceil(abs(Tb - Ta) / PIECE_K) + 1)))
-    edges = np.unique(np.concatenate(cuts))
-    return edges[:-1], edges[1:]
+    def ln_mu(self, T) -> np.ndarray:
+        return self.model._ln_mu(self.p, T, self.order)
+
+    def subset(self, rows) -> _Draws:
+        return _Draws(self.model, self.p[rows], tuple(s[rows] for s in self.states))
