@@ -1,0 +1,454 @@
+"""Master curves by time-temperature superposition, with the shift factors found from the data.
+
+A thermorheologically simple polymer relaxes at every temperature with the same spectrum, its
+times scaled by a_T: E*(ω, T) = b_T E*(ω a_T, T_ref) (PHYSICS.md §6). The sweeps at each
+temperature are then pieces of one curve against the reduced frequency ω a_T, and the shift
+factors a_T are found from the data alone, with no law assumed (the law is fitted to them
+afterwards, :mod:`plgafit.fitting.shift_laws`).
+
+Objective. One smooth master curve for ln E′ and one for ln E″ (cubic B-splines in ln ω_r with
+a second-difference penalty, P-splines), and one ln a_T per temperature (0 at T_ref), fitted
+together by least squares on the log moduli of every point:
+
+    r = ln E_ij − ln b_Ti − s(ln ω_ij + ln a_Ti),  for E′ and E″,
+
+with the analytic Jacobian (∂r/∂ln a_Ti = −s′). Every shift is judged against the whole curve,
+not a neighbour alone, so a temperature whose data overlap two neighbours is placed by both,
+and the covariance of the shifts (and so their stderrs, and their correlation through the
+common curve) comes out of the same fit: σ² (JᵀJ)⁻¹ over shifts and coefficients, σ² the
+residual variance of the data. The penalty's weight is chosen by generalized cross-validation,
+at the starting shifts and again at the fitted ones until it holds (the second choice took the
+coverage of the stated stderrs from 91 % to 94 % in tests/fitting/test_master_curve.py). The start is the pairwise overlap of neighbouring sweeps (the mean
+horizontal distance between their ln E′ curves where both have data).
+
+Why this objective, and not the Gaussian-process likelihood of ``mastercurves`` (Lennon,
+McKinley and Swan) or the pairwise overlap of ``pyvisco``: a pairwise shift adds up the errors
+of every pair between a temperature and T_ref and states none; a Gaussian process per pair
+gives an uncertainty that is not finite where two sweeps barely overlap (NaN at 15 of 21
+temperatures of the Eplexor example). One penalized fit gives every shift a finite stderr
+wherever its sweep overlaps the rest, and the residuals of each temperature against the one
+curve are the test of thermorheological simplicity that the peers do not make.
+
+Checks (:class:`MasterCurve`):
+
+- the overlap residual of each temperature, its RMS in ln modulus against the master curve
+  over the scatter of the sweeps about smooth curves of their own (so the noise of the data,
+  not of the superposition); above :data:`SUPERPOSITION_LIMIT` the temperature does not
+  superpose;
+- the van Gurp-Palmen collapse, δ against ln|E*|, which no shift changes: each temperature's
+  RMS distance in δ from one smooth curve through all of them, over the same own scatter;
+- every rejected point and temperature, with its reason.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from plgafit.errors import FitError
+
+logger = logging.getLogger(__name__)
+
+__all__ = ["KNOTS_PER_DECADE", "SUPERPOSITION_LIMIT", "MasterCurve", "Sweep", "fit_master_curve"]
+
+#: Knots of the master-curve splines per decade of reduced frequency: a relaxation spectrum
+#: changes over a decade or more, so four knots follow it with the penalty holding the gaps.
+KNOTS_PER_DECADE = 4.0
+#: A temperature whose RMS residual against the master curve exceeds this many times the
+#: scatter of the sweeps about their own smooth curves does not superpose (thermorheological
+#: simplicity fails there).
+SUPERPOSITION_LIMIT = 3.0
+#: Fewest points a sweep needs to be shifted.
+MIN_POINTS = 3
+_LN10 = math.log(10.0)
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """One temperature's data: T (K), ω (rad/s), E′ and E″ (Pa), or a relaxation modulus E(t)
+    (Pa) at times t (s) with ``loss`` None."""
+
+    T: float
+    omega: np.ndarray
+    storage: np.ndarray
+    loss: np.ndarray | None = None
+    name: str = ""
+
+
+@dataclass
+class MasterCurve:
+    """The superposed data and what the fit says of them.
+
+    ``ln_aT`` (one per temperature kept, 0 at ``T_ref``) with ``stderr`` and ``covariance``,
+    ``ln_bT`` the vertical shifts (the data are divided by b_T);
+    ``overlap`` the RMS residual ratio of each temperature (:data:`SUPERPOSITION_LIMIT`);
+    ``vgp`` the van Gurp-Palmen ratio (frequency sweeps); ``rejected`` (what, reason).
+    """
+
+    T: np.ndarray
+    ln_aT: np.ndarray
+    stderr: np.ndarray
+    covariance: np.ndarray
+    ln_bT: np.ndarray
+    T_ref: float
+    domain: str
+    knots: np.ndarray
+    coef: dict[str, np.ndarray]
+    sigma: float
+    dof: int
+    lam: float
+    overlap: np.ndarray
+    vgp: np.ndarray | None
+    rejected: list[tuple[str, str]] = field(default_factory=list)
+    flags: list[str] = field(default_factory=list)
+    nfev: int = 0
+
+    @property
+    def log10_aT(self) -> np.ndarray:
+        return self.ln_aT / _LN10
+
+    def superposes(self) -> np.ndarray:
+        """Whether each temperature superposes on the master curve."""
+        ok = self.overlap <= SUPERPOSITION_LIMIT
+        if self.vgp is not None:
+            ok &= self.vgp <= SUPERPOSITION_LIMIT
+        return ok
+
+    def curve(self, x: np.ndarray, part: str = "storage") -> np.ndarray:
+        """ln modulus of the master curve at ln ω_r (or ln t_r) ``x``."""
+        from scipy.interpolate import BSpline
+
+        return BSpline(self.knots, self.coef[part], 3, extrapolate=False)(x)
+
+    def summary(self) -> dict:
+        return {
+            "T_ref_K": self.T_ref, "domain": self.domain,
+            "temperatures_K": self.T.tolist(), "ln_aT": self.ln_aT.tolist(),
+            "ln_aT_stderr": self.stderr.tolist(), "ln_bT": self.ln_bT.tolist(),
+            "overlap_ratio": self.overlap.tolist(),
+            "vgp_ratio": None if self.vgp is None else self.vgp.tolist(),
+            "superposes": self.superposes().tolist(), "sigma_ln": self.sigma, "dof": self.dof,
+            "penalty": self.lam, "rejected": [list(r) for r in self.rejected],
+            "flags": list(self.flags),
+        }
+
+
+def _clean(sweeps: list[Sweep], rejected: list,
+           domain: str) -> list[tuple[Sweep, np.ndarray, list]]:
+    """Each sweep's usable points as (sweep, ln ω, [ln E′, ln E″]), or for relaxation
+    (sweep, ln 1/t, [ln E]) so that one shift a_T moves both alike; the rest rejected."""
+    out = []
+    for s in sweeps:
+        x = np.asarray(s.omega, dtype=float)
+        if domain == "time":
+            with np.errstate(divide="ignore"):
+                x = 1.0 / x
+        parts = [np.asarray(s.storage, dtype=float)]
+        if s.loss is not None:
+            parts.append(np.asarray(s.loss, dtype=float))
+        good = np.isfinite(x) & (x > 0)
+        for p in parts:
+            good &= np.isfinite(p) & (p > 0)
+        label = s.name or f"{s.T - 273.15:.4g} °C"
+        if (~good).any():
+            rejected.append((f"{label}: {int((~good).sum())} point(s)",
+                             "a frequency or modulus not finite and positive"))
+        if good.sum() < MIN_POINTS:
+            rejected.append((label, f"fewer than {MIN_POINTS} usable points"))
+            continue
+        order = np.argsort(x[good])
+        out.append((s, np.log(x[good])[order], [np.log(p[good])[order] for p in parts]))
+    return out
+
+
+def _pair_shift(xa: np.ndarray, ya: list, xb: np.ndarray, yb: list) -> float | None:
+    """ln a of sweep b relative to sweep a: the shift d that brings b's log moduli (every
+    part) closest, in mean square, to the linear interpolant of a's where the two overlap by
+    at least :data:`MIN_POINTS` of b's points; a grid in steps of 0.02 decade over the shifts
+    that overlap, then a parabola through the best three. None if their moduli share no
+    range, or the best shift leaves them an RMS factor e apart."""
+    if any(pb.max() < pa.min() or pb.min() > pa.max() for pa, pb in zip(ya, yb, strict=True)):
+        return None   # no modulus of one sweep is a modulus of the other
+    span_b = xb.max() - xb.min()
+    grid = np.arange(xa.min() - xb.max(), xa.max() - xb.min() + 1e-12, 0.02 * _LN10)
+    x = xb[None, :] + grid[:, None]                                          # (shifts, points)
+    inside = (x >= xa.min()) & (x <= xa.max())
+    count = inside.sum(axis=1)
+    width = np.where(inside, x, -np.inf).max(axis=1) - np.where(inside, x, np.inf).min(axis=1)
+    sq = sum(np.where(inside, (np.interp(x, xa, pa) - pb[None, :]) ** 2, 0.0)
+             for pa, pb in zip(ya, yb, strict=True))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        scores = np.where((count >= MIN_POINTS) & (width >= 0.2 * span_b),
+                          sq.sum(axis=1) / (len(ya) * count), np.inf)
+    g = int(np.argmin(scores))
+    if not scores[g] < 1.0:
+        return None   # even the best shift leaves the moduli a factor e apart: no overlap
+    if 0 < g < grid.size - 1 and np.all(np.isfinite(scores[g - 1:g + 2])):
+        s0, s1, s2 = scores[g - 1:g + 2]
+        curv = s0 - 2 * s1 + s2
+        if curv > 0:
+            return float(grid[g] + 0.5 * (s0 - s2) / curv * (grid[1] - grid[0]))
+    return float(grid[g])
+
+
+def _start(data, i_ref: int, rejected: list):
+    """Starting ln a_T: pairwise shifts chained outwards from T_ref (each against the nearest
+    sweep kept on its T_ref side); a sweep that overlaps none is rejected."""
+    n = len(data)
+    shift = np.full(n, np.nan)
+    shift[i_ref] = 0.0
+    for direction in (1, -1):
+        k = i_ref
+        j = i_ref + direction
+        while 0 <= j < n:
+            d = _pair_shift(data[k][1] + shift[k], data[k][2], data[j][1], data[j][2])
+            if d is None:
+                rejected.append((data[j][0].name or f"{data[j][0].T - 273.15:.4g} °C",
+                                 "its moduli overlap no neighbouring temperature's"))
+            else:
+                shift[j] = d
+                k = j
+            j += direction
+    return shift
+
+
+def _knots(lo: float, hi: float) -> np.ndarray:
+    n = max(4, math.ceil((hi - lo) / _LN10 * KNOTS_PER_DECADE))
+    inner = np.linspace(lo, hi, n + 1)
+    return np.r_[[lo] * 3, inner, [hi] * 3]
+
+
+def _design(t: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Dense cubic B-spline basis of knots ``t`` at ``x`` (inside the knots' span)."""
+    from scipy.interpolate import BSpline
+
+    return BSpline.design_matrix(x, t, 3).toarray()
+
+
+def _slope(t: np.ndarray, c: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """ds/dx of the cubic spline of knots ``t`` and coefficients ``c``."""
+    from scipy.interpolate import BSpline
+
+    return BSpline(t, c, 3).derivative()(x)
+
+
+def _penalty(m: int) -> np.ndarray:
+    return np.diff(np.eye(m), n=2, axis=0)
+
+
+def _gcv_lambda(B: np.ndarray, ys: list[np.ndarray], D: np.ndarray) -> float:
+    """The penalty weight minimizing generalized cross-validation of the curves ``ys`` (one
+    per part, on the same basis ``B``) for fixed shifts."""
+    best, best_lam = math.inf, 1.0
+    BtB, DtD = B.T @ B, D.T @ D
+    n = sum(y.size for y in ys)
+    for lam in 10.0 ** np.arange(-8, 4.1, 0.5):
+        A = BtB + lam * DtD
+        try:
+            cs = [np.linalg.solve(A, B.T @ y) for y in ys]
+            trace = len(ys) * float(np.trace(np.linalg.solve(A, BtB)))
+        except np.linalg.LinAlgError:
+            continue
+        rss = sum(float(np.sum((y - B @ c) ** 2)) for y, c in zip(ys, cs, strict=True))
+        score = n * rss / max(n - trace, 1.0) ** 2
+        if score < best:
+            best, best_lam = score, float(lam)
+    return best_lam
+
+
+def fit_master_curve(sweeps: list[Sweep], *, T_ref: float | None = None,
+                     vertical: str = "none", domain: str = "frequency") -> MasterCurve:
+    """Shift factors and master curve of ``sweeps`` (see the module docstring).
+
+    Parameters
+    ----------
+    sweeps
+        One :class:`Sweep` per temperature: frequency sweeps (``domain="frequency"``, E′ and
+        E″) or relaxation moduli (``domain="time"``, E(t) in ``storage``, t in ``omega``).
+    T_ref
+        The reference temperature (K); by default the sweep nearest the middle of the range.
+    vertical
+        ``"none"`` (b_T = 1), ``"temperature"`` (b_T = T/T_ref, the entropic factor with the
+        density taken constant, stated in the flags) or ``"fit"`` (a free ln b_T per
+        temperature, shared by E′ and E″).
+
+    Raises
+    ------
+    FitError
+        With fewer than two temperatures that overlap.
+    """
+    from scipy.optimize import least_squares
+
+    if vertical not in ("none", "temperature", "fit"):
+        raise FitError(f"vertical shift is 'none', 'temperature' or 'fit', not {vertical!r}")
+    rejected: list[tuple[str, str]] = []
+    if domain not in ("frequency", "time"):
+        raise FitError(f"domain is 'frequency' or 'time', not {domain!r}")
+    data = sorted(_clean(sweeps, rejected, domain), key=lambda d: d[0].T)
+    if len(data) < 2:
+        raise FitError("a master curve needs sweeps at two temperatures or more")
+    Ts = np.array([d[0].T for d in data])
+    i_ref = int(np.argmin(np.abs(Ts - (np.median(Ts) if T_ref is None else T_ref))))
+    if T_ref is not None and abs(Ts[i_ref] - T_ref) > 1e-6:
+        raise FitError(f"T_ref {T_ref:.2f} K is not a temperature of the sweeps")
+    start = _start(data, i_ref, rejected)
+    keep = np.flatnonzero(np.isfinite(start))
+    data, start, Ts = [data[k] for k in keep], start[keep], Ts[keep]
+    i_ref = int(np.flatnonzero(keep == i_ref)[0]) if i_ref in keep else 0
+    if len(data) < 2:
+        raise FitError("fewer than two temperatures overlap: no master curve")
+    parts = len(data[0][2])
+    n_T = len(data)
+    vshift = (np.log(Ts / Ts[i_ref]) if vertical == "temperature" else np.zeros(n_T))
+    # the points, flattened: temperature index, ln ω, ln modulus of each part
+    idx = np.concatenate([np.full(d[1].size, i) for i, d in enumerate(data)])
+    x = np.concatenate([d[1] for d in data])
+    y = [np.concatenate([d[2][p] for d in data]) - vshift[idx] for p in range(parts)]
+    xr = x + start[idx]
+    margin = 0.5 * _LN10
+    t = _knots(xr.min() - margin, xr.max() + margin)
+    m = t.size - 4
+    D = _penalty(m)
+    B0 = _design(t, xr)
+    lam = _gcv_lambda(B0, y, D)
+    free = [i for i in range(n_T) if i != i_ref]
+    n_s = len(free)
+    n_b = n_s if vertical == "fit" else 0
+    c0 = [np.linalg.solve(B0.T @ B0 + lam * D.T @ D, B0.T @ yp) for yp in y]
+    p0 = np.concatenate([start[free], np.zeros(n_b), *c0])
+    pen = [math.sqrt(lam)]   # the penalty's root weight, chosen again at the fitted shifts
+    lo_x, hi_x = t[3], t[-4]
+
+    def unpack(p):
+        s = np.zeros(n_T)
+        s[free] = p[:n_s]
+        b = np.zeros(n_T)
+        if n_b:
+            b[free] = p[n_s:n_s + n_b]
+        cs = [p[n_s + n_b + k * m: n_s + n_b + (k + 1) * m] for k in range(parts)]
+        return s, b, cs
+
+    def residual(p):
+        s, b, cs = unpack(p)
+        xr = np.clip(x + s[idx], lo_x, hi_x)
+        B = _design(t, xr)
+        res = [y[k] - b[idx] - B @ cs[k] for k in range(parts)]
+        return np.concatenate(res + [pen[0] * (D @ c) for c in cs])
+
+    members = [np.flatnonzero(idx == i) for i in free]
+
+    def jacobian(p):
+        s, _, cs = unpack(p)
+        xr = np.clip(x + s[idx], lo_x, hi_x)
+        B = _design(t, xr)
+        n_pts = x.size
+        J = np.zeros((parts * n_pts + parts * D.shape[0], p.size))
+        for k in range(parts):
+            rows = slice(k * n_pts, (k + 1) * n_pts)
+            slope = _slope(t, cs[k], xr)
+            for j, at in enumerate(members):
+                J[k * n_pts + at, j] = -slope[at]
+                if n_b:
+                    J[k * n_pts + at, n_s + j] = -1.0
+            J[rows, n_s + n_b + k * m: n_s + n_b + (k + 1) * m] = -B
+            pen_rows = slice(parts * n_pts + k * D.shape[0],
+                             parts * n_pts + (k + 1) * D.shape[0])
+            J[pen_rows, n_s + n_b + k * m: n_s + n_b + (k + 1) * m] = pen[0] * D
+        return J
+
+    # Levenberg-Marquardt (MINPACK, QR): the problem has no bounds, and a QR of the dense
+    # Jacobian is ~50x cheaper than the SVD of the trust-region solver's exact step
+    sol = least_squares(residual, p0, jac=jacobian, method="lm", x_scale="jac",
+                        xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=200)
+    nfev = int(sol.nfev)
+    for _ in range(2):   # the penalty by GCV at the fitted shifts, until it holds
+        s, b, _ = unpack(sol.x)
+        again = _gcv_lambda(_design(t, np.clip(x + s[idx], lo_x, hi_x)),
+                            [yp - b[idx] for yp in y], D)
+        if again == lam:
+            break
+        lam, pen[0] = again, math.sqrt(again)
+        sol = least_squares(residual, sol.x, jac=jacobian, method="lm", x_scale="jac",
+                            xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=200)
+        nfev += int(sol.nfev)
+    s, b, cs = unpack(sol.x)
+    ln_bT = b + vshift
+    n_pts = x.size
+    r_data = sol.fun[:parts * n_pts]
+    J = sol.jac
+    # degrees of freedom: the points less the effective number of parameters (the trace of
+    # the penalized hat matrix over the coefficients, plus the shifts)
+    JtJ = J.T @ J
+    try:
+        inv = np.linalg.inv(JtJ)
+    except np.linalg.LinAlgError:
+        raise FitError("the shift factors are not determined: the sweeps do not overlap "
+                       "enough") from None
+    Jd = J[:parts * n_pts]
+    p_eff = float(np.trace(inv @ (Jd.T @ Jd)))
+    dof = max(round(parts * n_pts - p_eff), 1)
+    sigma2 = float(r_data @ r_data) / dof
+    cov_all = sigma2 * inv
+    cov = np.zeros((n_T, n_T))
+    cov[np.ix_(free, free)] = cov_all[:n_s, :n_s]
+    stderr = np.sqrt(np.diag(cov))
+    # the overlap residual of each temperature against the scatter of the sweeps about curves
+    # of their own: what superposition adds to the noise
+    sigma = math.sqrt(sigma2)
+    own = [_within(d[1], d[2]) for d in data]
+    noise = math.sqrt(sum(o[0] for o in own) / sum(o[1] for o in own))
+    per_T = np.array([math.sqrt(np.mean(np.concatenate(
+        [r_data[k * n_pts:(k + 1) * n_pts][idx == i] for k in range(parts)]) ** 2))
+        for i in range(n_T)])
+    overlap = per_T / noise
+    vgp = _vgp(data) if parts == 2 else None
+    flags = []
+    if vertical == "temperature":
+        flags.append("vertical shift b_T = T/T_ref (density taken constant)")
+    if not np.all(overlap <= SUPERPOSITION_LIMIT):
+        bad = [f"{T - 273.15:.4g} °C" for T, o in zip(Ts, overlap, strict=True)
+               if o > SUPERPOSITION_LIMIT]
+        flags.append("not thermorheologically simple at " + ", ".join(bad))
+    if not sol.success:
+        flags.append(f"not converged: {sol.message}")
+    return MasterCurve(T=Ts, ln_aT=s, stderr=stderr, covariance=cov, ln_bT=ln_bT,
+                       T_ref=float(Ts[i_ref]),
+                       domain=domain, knots=t, coef=dict(zip(("storage", "loss"), cs,
+                                                              strict=False)),
+                       sigma=sigma, dof=dof, lam=lam, overlap=overlap, vgp=vgp,
+                       rejected=rejected, flags=flags, nfev=nfev)
+
+
+def _within(x: np.ndarray, ys: list[np.ndarray]) -> tuple[float, float]:
+    """The scatter of one sweep about a smooth curve of its own (a least-squares cubic spline
+    with a coefficient per three points at most): the sum of squared residuals over its parts
+    and their degrees of freedom."""
+    # a coefficient per three points at most: the curve of one sweep is smooth, and fewer
+    # coefficients than points leave the residuals its noise
+    intervals = max(1, x.size // 3 - 3)
+    inner = np.linspace(x.min() - 1e-9, x.max() + 1e-9, intervals + 1)
+    t = np.r_[[inner[0]] * 3, inner, [inner[-1]] * 3]
+    B = _design(t, x)
+    rss = sum(float(np.sum((y - B @ np.linalg.lstsq(B, y, rcond=None)[0]) ** 2)) for y in ys)
+    return rss, float(len(ys) * (x.size - B.shape[1]))
+
+
+def _vgp(data) -> np.ndarray:
+    """The van Gurp-Palmen ratio of each temperature: RMS distance in δ from one smooth curve
+    δ(ln|E*|) through all temperatures, over the pooled RMS (no shift enters)."""
+    mag = np.concatenate([0.5 * np.logaddexp(2 * d[2][0], 2 * d[2][1]) for d in data])
+    delta = np.concatenate([np.arctan2(np.exp(d[2][1]), np.exp(d[2][0])) for d in data])
+    idx = np.concatenate([np.full(d[1].size, i) for i, d in enumerate(data)])
+    t = _knots(mag.min() - 1e-9, mag.max() + 1e-9)
+    B = _design(t, mag)
+    D = _penalty(t.size - 4)
+    lam = _gcv_lambda(B, [delta], D)
+    c = np.linalg.solve(B.T @ B + lam * D.T @ D, B.T @ delta)
+    r = delta - B @ c
+    own = [_within(m, [dl]) for m, dl in
+           ((mag[idx == i], delta[idx == i]) for i in range(len(data)))]
+    noise = math.sqrt(sum(o[0] for o in own) / sum(o[1] for o in own))
+    return np.array([math.sqrt(np.mean(r[idx == i] ** 2)) / noise for i in range(len(data))])
