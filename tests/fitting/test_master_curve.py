@@ -102,7 +102,7 @@ def test_a_sweep_that_overlaps_no_other_is_rejected_with_its_reason():
                         name="a sample that slipped"))
     mc = fit_master_curve(sweeps, T_ref=330.0)
     assert list(mc.T) == [320.0, 330.0, 340.0]
-    assert ("a sample that slipped", "its moduli overlap no neighbouring temperature's") in \
+    assert ("a sample that slipped", "its moduli overlap none of the sweeps placed before it") in \
         mc.rejected
 
 
