@@ -191,6 +191,8 @@ EQUATIONS = [
     ("Eq. 13, mu: tau_1/tau_m = 1/(1 + e^(ln tau_m - ln tau_s))", "models/viscoelastic.py",
      r"/\s*\(\s*1(\.0)?\s*\+\s*[\w.]*exp\(\s*[\w.(]*ln_"),
     ("Eq. 13, mu = tau_m w/3: ln 3", "models/viscoelastic.py", r"log\(\s*3(\.0)?\s*\)"),
+    ("WLF: C2 + (T - T_ref)", "models/shift.py",
+     r"C2\s*\+\s*\(?\s*[\w.\[\]]*T\w*\s*-\s*[\w.\[\]'\"]*T_?\w+"),
     ("Eq. 14: C1 (1 - e^-At)", "models/solvent.py", r"C1\s*\*\s*[\w.]*expm1\("),
     ("Eq. 14 over C1: X = 1 - e^(-integral A dt)", "models/solvent.py",
      r"-\s*[\w.]*expm1\(\s*(?:-|[\w.]*negative\()"),
@@ -236,6 +238,8 @@ def test_each_equation_lives_in_models_alone(name, home, pattern):
 #: Copies that this codebase once had outside models/, and the rule that must catch each.
 OLD_COPIES = [
     ("Eq. 14: C1 (1 - e^-At)", "return -C1 * np.expm1(_neg_exponent(A, t))"),
+    # issue 20: the WLF law written where it is fitted
+    ("WLF: C2 + (T - T_ref)", "log_aT = -C1 * (T - T_ref) / (C2 + T - T_ref)"),
     ("Eq. 2, centred: (1/T - 1/T_ref)",
      "ln = math.log(g['at_T_ref']) + sign * g['Q'] / R * (1.0 / T - 1.0 / g['T_ref'])"),
     ("Eq. 13, mu: tau_1/tau_m = 1/(1 + e^(ln tau_m - ln tau_s))",

@@ -531,6 +531,10 @@ def test_a_start_at_the_minimum_keeps_its_stderr():
     y = solvent_loss(t, 0.017, 5e-4) + rng.normal(0.0, NOISE, t.size)
     free = fit_solvent_escape(t, y)
     stuck = fit_solvent_escape(t, y, start={k: free.values[k] for k in ("C1", "A")})
-    assert stuck.flags == ("at start",) and stuck.success
+    # "at start" is set when the solver ends bitwise at its start: scipy 1.17 does, scipy
+    # 1.11 (CI's lowest) takes one step of rounding size; either way the fit is a success at
+    # the same minimum (1e-9: the solvers' 1e-15 tolerances on a 2-parameter problem)
+    assert set(stuck.flags) <= {"at start"} and stuck.success
     for k in ("C1", "A"):
+        assert stuck.values[k] == pytest.approx(free.values[k], rel=1e-9), k
         assert stuck.stderr[k] == pytest.approx(free.stderr[k], rel=1e-6), k

@@ -304,13 +304,20 @@ def fit_master_curve(sweeps: list[Sweep], *, T_ref: float | None = None,
     FitError
         With fewer than two temperatures that overlap.
     """
-    from scipy.optimize import least_squares
-
     if vertical not in ("none", "temperature", "fit"):
         raise FitError(f"vertical shift is 'none', 'temperature' or 'fit', not {vertical!r}")
-    rejected: list[tuple[str, str]] = []
     if domain not in ("frequency", "time"):
         raise FitError(f"domain is 'frequency' or 'time', not {domain!r}")
+    rejected: list[tuple[str, str]] = []
+    data, start, i_ref = _prepare(sweeps, T_ref, domain, start, rejected)
+    problem = _Problem(data, start, i_ref, vertical)
+    sol = problem.solve()
+    return problem.result(sol, domain, rejected)
+
+
+def _prepare(sweeps, T_ref, domain, start, rejected):
+    """The usable sweeps in order of T, their starting ln a_T and the index of T_ref; the
+    sweeps that overlap no other are rejected."""
     data = sorted(_clean(sweeps, rejected, domain), key=lambda d: d[0].T)
     if len(data) < 2:
         raise FitError("a master curve needs sweeps at two temperatures or more")
@@ -324,130 +331,145 @@ def fit_master_curve(sweeps: list[Sweep], *, T_ref: float | None = None,
         given = dict(zip((s.T for s in sweeps), np.asarray(start, dtype=float), strict=True))
         start = np.array([given[d[0].T] for d in data]) - given[data[i_ref][0].T]
     keep = np.flatnonzero(np.isfinite(start))
-    data, start, Ts = [data[k] for k in keep], start[keep], Ts[keep]
-    i_ref = int(np.flatnonzero(keep == i_ref)[0]) if i_ref in keep else 0
-    if len(data) < 2:
+    if keep.size < 2:
         raise FitError("fewer than two temperatures overlap: no master curve")
-    parts = len(data[0][2])
-    n_T = len(data)
-    vshift = (np.log(Ts / Ts[i_ref]) if vertical == "temperature" else np.zeros(n_T))
-    # the points, flattened: temperature index, ln ω, ln modulus of each part
-    idx = np.concatenate([np.full(d[1].size, i) for i, d in enumerate(data)])
-    x = np.concatenate([d[1] for d in data])
-    y = [np.concatenate([d[2][p] for d in data]) - vshift[idx] for p in range(parts)]
-    xr = x + start[idx]
-    margin = 0.5 * _LN10
-    t = _knots(xr.min() - margin, xr.max() + margin)
-    m = t.size - 4
-    D = _penalty(m)
-    B0 = _design(t, xr)
-    lam = _gcv_lambda(B0, y, D)
-    free = [i for i in range(n_T) if i != i_ref]
-    n_s = len(free)
-    n_b = n_s if vertical == "fit" else 0
-    c0 = [np.linalg.solve(B0.T @ B0 + lam * D.T @ D, B0.T @ yp) for yp in y]
-    p0 = np.concatenate([start[free], np.zeros(n_b), *c0])
-    pen = [math.sqrt(lam)]   # the penalty's root weight, chosen again at the fitted shifts
-    lo_x, hi_x = t[3], t[-4]
+    return [data[k] for k in keep], start[keep], int(np.flatnonzero(keep == i_ref)[0])
 
-    def unpack(p):
-        s = np.zeros(n_T)
-        s[free] = p[:n_s]
-        b = np.zeros(n_T)
-        if n_b:
-            b[free] = p[n_s:n_s + n_b]
-        cs = [p[n_s + n_b + k * m: n_s + n_b + (k + 1) * m] for k in range(parts)]
-        return s, b, cs
 
-    def residual(p):
-        s, b, cs = unpack(p)
-        xr = np.clip(x + s[idx], lo_x, hi_x)
-        B = _design(t, xr)
-        res = [y[k] - b[idx] - B @ cs[k] for k in range(parts)]
-        return np.concatenate(res + [pen[0] * (D @ c) for c in cs])
+class _Problem:
+    """The joint least-squares problem: the flattened points, the spline basis and penalty,
+    and the parameters (free shifts, vertical shifts if fitted, each part's coefficients)."""
 
-    members = [np.flatnonzero(idx == i) for i in free]
+    def __init__(self, data, start, i_ref: int, vertical: str) -> None:
+        self.data, self.i_ref, self.vertical = data, i_ref, vertical
+        self.Ts = np.array([d[0].T for d in data])
+        n_T = len(data)
+        self.parts = len(data[0][2])
+        self.vshift = (np.log(self.Ts / self.Ts[i_ref]) if vertical == "temperature"
+                       else np.zeros(n_T))
+        # the points, flattened: temperature index, ln ω, ln modulus of each part
+        self.idx = np.concatenate([np.full(d[1].size, i) for i, d in enumerate(data)])
+        self.x = np.concatenate([d[1] for d in data])
+        self.y = [np.concatenate([d[2][p] for d in data]) - self.vshift[self.idx]
+                  for p in range(self.parts)]
+        xr = self.x + start[self.idx]
+        margin = 0.5 * _LN10
+        self.t = _knots(xr.min() - margin, xr.max() + margin)
+        self.m = self.t.size - 4
+        self.D = _penalty(self.m)
+        B0 = _design(self.t, xr)
+        self.lam = _gcv_lambda(B0, self.y, self.D)
+        self.free = [i for i in range(n_T) if i != i_ref]
+        self.n_s = len(self.free)
+        self.n_b = self.n_s if vertical == "fit" else 0
+        c0 = [np.linalg.solve(B0.T @ B0 + self.lam * self.D.T @ self.D, B0.T @ yp)
+              for yp in self.y]
+        self.p0 = np.concatenate([start[self.free], np.zeros(self.n_b), *c0])
+        self.pen = math.sqrt(self.lam)   # the penalty's root weight
+        self.lo_x, self.hi_x = self.t[3], self.t[-4]
+        self.members = [np.flatnonzero(self.idx == i) for i in self.free]
+        self.nfev = 0
 
-    def jacobian(p):
-        s, _, cs = unpack(p)
-        xr = np.clip(x + s[idx], lo_x, hi_x)
-        B = _design(t, xr)
-        n_pts = x.size
-        J = np.zeros((parts * n_pts + parts * D.shape[0], p.size))
-        for k in range(parts):
-            rows = slice(k * n_pts, (k + 1) * n_pts)
-            slope = _slope(t, cs[k], xr)
-            for j, at in enumerate(members):
+    def unpack(self, p):
+        s = np.zeros(len(self.data))
+        s[self.free] = p[:self.n_s]
+        b = np.zeros(len(self.data))
+        if self.n_b:
+            b[self.free] = p[self.n_s:self.n_s + self.n_b]
+        off = self.n_s + self.n_b
+        return s, b, [p[off + k * self.m: off + (k + 1) * self.m] for k in range(self.parts)]
+
+    def _reduced(self, s):
+        return np.clip(self.x + s[self.idx], self.lo_x, self.hi_x)
+
+    def residual(self, p):
+        s, b, cs = self.unpack(p)
+        B = _design(self.t, self._reduced(s))
+        res = [self.y[k] - b[self.idx] - B @ cs[k] for k in range(self.parts)]
+        return np.concatenate(res + [self.pen * (self.D @ c) for c in cs])
+
+    def jacobian(self, p):
+        s, _, cs = self.unpack(p)
+        xr = self._reduced(s)
+        B = _design(self.t, xr)
+        n_pts, n_pen, off = self.x.size, self.D.shape[0], self.n_s + self.n_b
+        J = np.zeros((self.parts * (n_pts + n_pen), p.size))
+        for k in range(self.parts):
+            slope = _slope(self.t, cs[k], xr)
+            for j, at in enumerate(self.members):
                 J[k * n_pts + at, j] = -slope[at]
-                if n_b:
-                    J[k * n_pts + at, n_s + j] = -1.0
-            J[rows, n_s + n_b + k * m: n_s + n_b + (k + 1) * m] = -B
-            pen_rows = slice(parts * n_pts + k * D.shape[0],
-                             parts * n_pts + (k + 1) * D.shape[0])
-            J[pen_rows, n_s + n_b + k * m: n_s + n_b + (k + 1) * m] = pen[0] * D
+                if self.n_b:
+                    J[k * n_pts + at, self.n_s + j] = -1.0
+            cols = slice(off + k * self.m, off + (k + 1) * self.m)
+            J[k * n_pts:(k + 1) * n_pts, cols] = -B
+            rows = slice(self.parts * n_pts + k * n_pen, self.parts * n_pts + (k + 1) * n_pen)
+            J[rows, cols] = self.pen * self.D
         return J
 
-    # Levenberg-Marquardt (MINPACK, QR): the problem has no bounds, and a QR of the dense
-    # Jacobian is ~50x cheaper than the SVD of the trust-region solver's exact step
-    sol = least_squares(residual, p0, jac=jacobian, method="lm", x_scale="jac",
-                        xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=200)
-    nfev = int(sol.nfev)
-    for _ in range(2):   # the penalty by GCV at the fitted shifts, until it holds
-        s, b, _ = unpack(sol.x)
-        again = _gcv_lambda(_design(t, np.clip(x + s[idx], lo_x, hi_x)),
-                            [yp - b[idx] for yp in y], D)
-        if again == lam:
-            break
-        lam, pen[0] = again, math.sqrt(again)
-        sol = least_squares(residual, sol.x, jac=jacobian, method="lm", x_scale="jac",
+    def _least_squares(self, p):
+        from scipy.optimize import least_squares
+
+        # Levenberg-Marquardt (MINPACK, QR): the problem has no bounds, and a QR of the dense
+        # Jacobian is ~50x cheaper than the SVD of the trust-region solver's exact step
+        sol = least_squares(self.residual, p, jac=self.jacobian, method="lm", x_scale="jac",
                             xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=200)
-        nfev += int(sol.nfev)
-    s, b, cs = unpack(sol.x)
-    ln_bT = b + vshift
-    n_pts = x.size
-    r_data = sol.fun[:parts * n_pts]
-    J = sol.jac
-    # degrees of freedom: the points less the effective number of parameters (the trace of
-    # the penalized hat matrix over the coefficients, plus the shifts)
-    JtJ = J.T @ J
-    try:
-        inv = np.linalg.inv(JtJ)
-    except np.linalg.LinAlgError:
-        raise FitError("the shift factors are not determined: the sweeps do not overlap "
-                       "enough") from None
-    Jd = J[:parts * n_pts]
-    p_eff = float(np.trace(inv @ (Jd.T @ Jd)))
-    dof = max(round(parts * n_pts - p_eff), 1)
-    sigma2 = float(r_data @ r_data) / dof
-    cov_all = sigma2 * inv
-    cov = np.zeros((n_T, n_T))
-    cov[np.ix_(free, free)] = cov_all[:n_s, :n_s]
-    stderr = np.sqrt(np.diag(cov))
-    # the overlap residual of each temperature against the scatter of the sweeps about curves
-    # of their own: what superposition adds to the noise
-    sigma = math.sqrt(sigma2)
-    own = [_within(d[1], d[2]) for d in data]
-    noise = math.sqrt(sum(o[0] for o in own) / sum(o[1] for o in own))
-    per_T = np.array([math.sqrt(np.mean(np.concatenate(
-        [r_data[k * n_pts:(k + 1) * n_pts][idx == i] for k in range(parts)]) ** 2))
-        for i in range(n_T)])
-    overlap = per_T / noise
-    vgp = _vgp(data) if parts == 2 else None
-    flags = []
-    if vertical == "temperature":
-        flags.append("vertical shift b_T = T/T_ref (density taken constant)")
-    if not np.all(overlap <= SUPERPOSITION_LIMIT):
-        bad = [f"{T - 273.15:.4g} °C" for T, o in zip(Ts, overlap, strict=True)
-               if o > SUPERPOSITION_LIMIT]
-        flags.append("not thermorheologically simple at " + ", ".join(bad))
-    if not sol.success:
-        flags.append(f"not converged: {sol.message}")
-    return MasterCurve(T=Ts, ln_aT=s, stderr=stderr, covariance=cov, ln_bT=ln_bT,
-                       T_ref=float(Ts[i_ref]),
-                       domain=domain, knots=t, coef=dict(zip(("storage", "loss"), cs,
-                                                              strict=False)),
-                       sigma=sigma, dof=dof, lam=lam, overlap=overlap, vgp=vgp,
-                       rejected=rejected, flags=flags, nfev=nfev)
+        self.nfev += int(sol.nfev)
+        return sol
+
+    def solve(self):
+        """The fit, with the penalty chosen again by GCV at the fitted shifts until it holds."""
+        sol = self._least_squares(self.p0)
+        for _ in range(2):
+            s, b, _ = self.unpack(sol.x)
+            again = _gcv_lambda(_design(self.t, self._reduced(s)),
+                                [yp - b[self.idx] for yp in self.y], self.D)
+            if again == self.lam:
+                break
+            self.lam, self.pen = again, math.sqrt(again)
+            sol = self._least_squares(sol.x)
+        return sol
+
+    def result(self, sol, domain: str, rejected) -> MasterCurve:
+        """The shifts with their covariance, and the checks of superposition."""
+        s, b, cs = self.unpack(sol.x)
+        n_T, n_pts, parts = len(self.data), self.x.size, self.parts
+        r_data = sol.fun[:parts * n_pts]
+        J = sol.jac
+        try:
+            inv = np.linalg.inv(J.T @ J)
+        except np.linalg.LinAlgError:
+            raise FitError("the shift factors are not determined: the sweeps do not overlap "
+                           "enough") from None
+        # degrees of freedom: the points less the effective number of parameters (the trace
+        # of the penalized hat matrix over the coefficients, plus the shifts)
+        Jd = J[:parts * n_pts]
+        dof = max(round(parts * n_pts - float(np.trace(inv @ (Jd.T @ Jd)))), 1)
+        sigma2 = float(r_data @ r_data) / dof
+        cov = np.zeros((n_T, n_T))
+        cov[np.ix_(self.free, self.free)] = sigma2 * inv[:self.n_s, :self.n_s]
+        # the overlap residual of each temperature against the scatter of the sweeps about
+        # curves of their own: what superposition adds to the noise
+        own = [_within(d[1], d[2]) for d in self.data]
+        noise = math.sqrt(sum(o[0] for o in own) / sum(o[1] for o in own))
+        overlap = np.array([math.sqrt(np.mean(np.concatenate(
+            [r_data[k * n_pts:(k + 1) * n_pts][self.idx == i] for k in range(parts)]) ** 2))
+            for i in range(n_T)]) / noise
+        flags = []
+        if self.vertical == "temperature":
+            flags.append("vertical shift b_T = T/T_ref (density taken constant)")
+        if not np.all(overlap <= SUPERPOSITION_LIMIT):
+            bad = [f"{T - 273.15:.4g} °C" for T, o in zip(self.Ts, overlap, strict=True)
+                   if o > SUPERPOSITION_LIMIT]
+            flags.append("not thermorheologically simple at " + ", ".join(bad))
+        if not sol.success:
+            flags.append(f"not converged: {sol.message}")
+        return MasterCurve(
+            T=self.Ts, ln_aT=s, stderr=np.sqrt(np.diag(cov)), covariance=cov,
+            ln_bT=b + self.vshift, T_ref=float(self.Ts[self.i_ref]), domain=domain,
+            knots=self.t, coef=dict(zip(("storage", "loss"), cs, strict=False)),
+            sigma=math.sqrt(sigma2), dof=dof, lam=self.lam, overlap=overlap,
+            vgp=_vgp(self.data) if parts == 2 else None, rejected=rejected, flags=flags,
+            nfev=self.nfev)
 
 
 def _within(x: np.ndarray, ys: list[np.ndarray]) -> tuple[float, float]:

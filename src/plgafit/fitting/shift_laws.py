@@ -8,10 +8,11 @@ least squares, χ² = (y − f)ᵀ C⁻¹ (y − f), on the whitened residuals w
     log10 a_T = −C1 (T − T_ref)/(C2 + T − T_ref) (Williams, Landel and Ferry), at the master
     curve's T_ref;
 ``Arrhenius``
-    ln a_T = (Q/R)(1/T − 1/T_ref) (paper Eq. 2, centred);
+    Eq. 2 centred at T_ref;
 ``WLF-Arrhenius``
-    WLF at and above a given Tg, Arrhenius below it, continuous at Tg: ln a_T = WLF(Tg) +
-    (Q/R)(1/T − 1/Tg) for T < Tg.
+    WLF at and above a given Tg, Arrhenius below it, continuous at Tg.
+
+The laws themselves are :mod:`plgafit.models.shift`.
 
 The law is chosen by the small-sample Akaike criterion, AICc = χ² + 2k + 2k(k + 1)/(n − k − 1),
 and every other law is reported with its ΔAICc. The parameters' covariance is (JᵀJ)⁻¹, scaled
@@ -26,8 +27,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from plgafit.constants import R
 from plgafit.errors import FitError
+from plgafit.models.shift import ln_aT_arrhenius, ln_aT_wlf, ln_aT_wlf_arrhenius
 
 __all__ = ["LAWS", "ShiftLaw", "ShiftLawChoice", "fit_shift_laws"]
 
@@ -100,36 +101,18 @@ def _correlation(cov: np.ndarray) -> np.ndarray:
 
 
 def _model(name: str, T: np.ndarray, p: np.ndarray, T_ref: float, Tg: float | None):
-    """ln a_T and its Jacobian (len(T), len(p)) of law ``name``."""
+    """ln a_T and its Jacobian (len(T), len(p)) of law ``name`` (:mod:`plgafit.models.shift`)."""
     if name == "Arrhenius":
-        x = (1.0 / T - 1.0 / T_ref) / R
-        return p[0] * x, x[:, None]
-    C1, C2 = p[0], p[1]
+        return ln_aT_arrhenius(T, p[0], T_ref)
     if name == "WLF":
-        d = T - T_ref
-        den = C2 + d
-        f = -_LN10 * C1 * d / den
-        return f, np.column_stack([-_LN10 * d / den, _LN10 * C1 * d / den**2])
-    # WLF-Arrhenius: WLF at and above Tg, Arrhenius from Tg below
-    Q = p[2]
-    d, dg = T - T_ref, Tg - T_ref
-    den, den_g = C2 + d, C2 + dg
-    above = T >= Tg
-    wlf = -_LN10 * C1 * d / den
-    at_g = -_LN10 * C1 * dg / den_g
-    x = (1.0 / T - 1.0 / Tg) / R
-    f = np.where(above, wlf, at_g + Q * x)
-    J = np.column_stack([
-        np.where(above, -_LN10 * d / den, -_LN10 * dg / den_g),
-        np.where(above, _LN10 * C1 * d / den**2, _LN10 * C1 * dg / den_g**2),
-        np.where(above, 0.0, x)])
-    return f, J
+        return ln_aT_wlf(T, p[0], p[1], T_ref)
+    return ln_aT_wlf_arrhenius(T, p[0], p[1], p[2], T_ref, Tg)
 
 
 def _start(name: str, T, y, T_ref, Tg) -> np.ndarray:
     """Start values: Q from the Arrhenius slope; C1, C2 from the linear form of WLF,
     (T − T_ref)/log10 a_T = −C2/C1 − (T − T_ref)/C1."""
-    x = (1.0 / T - 1.0 / T_ref) / R
+    x = ln_aT_arrhenius(T, 1.0, T_ref)[0]   # ln a_T per unit Q
     Q = float(np.sum(x * y) / np.sum(x * x))
     if name == "Arrhenius":
         return np.array([Q])
