@@ -85,7 +85,9 @@ class MasterCurve:
     """The superposed data and what the fit says of them.
 
     ``ln_aT`` (one per temperature kept, 0 at ``T_ref``) with ``stderr`` and ``covariance``,
-    ``ln_bT`` the vertical shifts (the data are divided by b_T);
+    ``ln_bT`` the vertical shifts (the data are divided by b_T); ``points`` the superposed data:
+    ``x`` (ln ω a_T, or ln a_T/t), ``index`` (the temperature of each) and ``moduli`` (ln E′,
+    ln E″ over b_T, or ln E);
     ``overlap`` the RMS residual ratio of each temperature (:data:`SUPERPOSITION_LIMIT`);
     ``vgp`` the van Gurp-Palmen ratio (frequency sweeps); ``rejected`` (what, reason).
     """
@@ -107,6 +109,7 @@ class MasterCurve:
     rejected: list[tuple[str, str]] = field(default_factory=list)
     flags: list[str] = field(default_factory=list)
     nfev: int = 0
+    points: dict = field(default_factory=dict)
 
     @property
     def log10_aT(self) -> np.ndarray:
@@ -469,7 +472,8 @@ class _Problem:
             knots=self.t, coef=dict(zip(("storage", "loss"), cs, strict=False)),
             sigma=math.sqrt(sigma2), dof=dof, lam=self.lam, overlap=overlap,
             vgp=_vgp(self.data) if parts == 2 else None, rejected=rejected, flags=flags,
-            nfev=self.nfev)
+            nfev=self.nfev, points={"x": self.x + s[self.idx], "index": self.idx,
+                                    "moduli": [yk - b[self.idx] for yk in self.y]})
 
 
 def _within(x: np.ndarray, ys: list[np.ndarray]) -> tuple[float, float]:

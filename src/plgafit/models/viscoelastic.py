@@ -46,6 +46,8 @@ __all__ = [
     "plga_storage",
     "prony_loss",
     "prony_relaxation",
+    "prony_relaxation_slope",
+    "prony_slopes",
     "prony_storage",
     "ramp_relaxation_stress",
     "sls_loss",
@@ -139,6 +141,36 @@ def prony_loss(omega, E, tau):
     E, tau = _terms(E, tau)
     x = np.asarray(omega, dtype=float)[..., None] * tau
     return np.sum(E * x / (1.0 + x * x), axis=-1)
+
+
+def prony_slopes(omega, E, tau):
+    """The slopes of E'(ω) and E''(ω) of a generalized Maxwell material in ln ω.
+
+    Parameters
+    ----------
+    omega : float or array_like
+        Angular frequency, rad/s.
+    E, tau : array_like
+        Term moduli (Pa) and relaxation times (s); last axis indexes the terms.
+
+    Returns
+    -------
+    tuple of float or ndarray
+        dE'/d ln ω = Σ E_i 2u²/(1 + u²)² and dE''/d ln ω = Σ E_i u (1 − u²)/(1 + u²)², u = ωτ_i,
+        Pa.
+    """
+    E, tau = _terms(E, tau)
+    x = np.asarray(omega, dtype=float)[..., None] * tau
+    den = (1.0 + x * x) ** 2
+    return (np.sum(E * 2.0 * x * x / den, axis=-1),
+            np.sum(E * x * (1.0 - x * x) / den, axis=-1))
+
+
+def prony_relaxation_slope(t, E, tau):
+    """dE/d ln t of a generalized Maxwell material: −Σ E_i (t/τ_i) exp(−t/τ_i), Pa."""
+    E, tau = _terms(E, tau)
+    u = np.asarray(t, dtype=float)[..., None] / tau
+    return -np.sum(E * u * np.exp(-u), axis=-1)
 
 
 def sls_storage(omega, E_s, E_r, tau_s):
