@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from plgafit.fitting.master_curve import Sweep, fit_master_curve
-from plgafit.fitting.spectrum import fit_spectrum
+from plgafit.fitting.spectrum import fit_continuous_spectrum, fit_spectrum
 
 R = 8.314462618
 T_REF = 330.0
@@ -52,6 +52,22 @@ def test_a_liquids_viscosity_and_glassy_modulus_come_back_within_their_stderrs()
     assert sp.rms_log == pytest.approx(0.01, rel=0.25)   # the 1 % noise, from ~1000 points
     # the PronySeries it gives is the same material
     assert sp.series().shear_viscosity == pytest.approx(mu, rel=1e-12)
+
+
+def test_the_continuous_spectrum_is_the_generating_one():
+    # the generating arms, 5 per decade of a log-normal, are H(τ) Δln τ of a continuous
+    # spectrum: Tikhonov's H must follow it where it carries the modulus
+    E = _lognormal(1e-3, 1.5, 2e9)
+    mc = _master(E, 0.0, np.arange(300.0, 381.0, 5.0), np.random.default_rng(11), 0.01)
+    cs = fit_continuous_spectrum(mc)
+    H_true = np.interp(np.log(cs.tau), np.log(TAU), E / np.log(TAU[1] / TAU[0]))
+    big = H_true > 0.1 * H_true.max()
+    # within 5 % where H is over a tenth of its peak (measured 2.2 % at worst, at the peak's
+    # curvature, which the smoothing penalty flattens); the residual is the 1 % noise
+    assert np.max(np.abs(cs.H[big] / H_true[big] - 1)) < 0.05
+    assert cs.rms_log == pytest.approx(0.01, rel=0.25)
+    # μ = ∫ H τ d ln τ / 3 within 2 % of Σ E_i τ_i / 3 (measured 0.6 %)
+    assert cs.viscosity == pytest.approx((E * TAU).sum() / 3, rel=0.02)
 
 
 def test_a_solid_keeps_its_equilibrium_modulus_and_has_no_viscosity():

@@ -23,6 +23,9 @@ quantities carry their stderrs by their gradients:
   incompressible film (G = E/3) and 1 for a shear test: the μ of healing (PHYSICS.md §5, §6).
   It is the integral of the relaxation modulus, so it is set by the longest times: the fit says
   when the data end before the terminal zone, where μ is only a lower bound.
+
+The continuous spectrum H(τ) (:func:`fit_continuous_spectrum`) is the same problem on a fine
+grid with Tikhonov regularization, its weight chosen by generalized cross-validation.
 """
 
 from __future__ import annotations
@@ -41,7 +44,7 @@ from plgafit.models.viscoelastic import (
     prony_storage,
 )
 
-__all__ = ["DENSITIES", "Spectrum", "fit_spectrum"]
+__all__ = ["DENSITIES", "ContinuousSpectrum", "Spectrum", "fit_continuous_spectrum", "fit_spectrum"]
 
 #: Candidate densities of the τ grid, terms per decade.
 DENSITIES = (0.5, 1.0, 1.5, 2.0, 3.0)
@@ -258,3 +261,86 @@ def fit_spectrum(master, *, terms: int | None = None, shear_factor: float = 1.0 
                     shear_factor=shear_factor, T_ref=master.T_ref, domain=master.domain,
                     rms_log=math.sqrt(float(r @ r) / n), n=n, density=float(density),
                     criterion=criterion, flags=flags)
+
+
+@dataclass
+class ContinuousSpectrum:
+    """H(τ) (Pa, per unit ln τ) on ``tau`` (s) at T_ref, with E_inf, the regularization
+    weight chosen by GCV and the log-space residual of the fit."""
+
+    tau: np.ndarray
+    H: np.ndarray
+    E_inf: float
+    lam: float
+    rms_log: float
+    T_ref: float
+    domain: str
+    shear_factor: float
+
+    @property
+    def viscosity(self) -> float:
+        """μ(T_ref) = f ∫ H(τ) τ d ln τ (Pa s); inf for a solid."""
+        if self.E_inf > 0:
+            return math.inf
+        return float(self.shear_factor * np.sum(self.H * self.tau) * self._step)
+
+    @property
+    def _step(self) -> float:
+        return float(np.log(self.tau[1] / self.tau[0]))
+
+
+def fit_continuous_spectrum(master, *, per_decade: float = 10.0,
+                            shear_factor: float = 1.0 / 3.0,
+                            solid: bool = False) -> ContinuousSpectrum:
+    """The continuous spectrum H(τ) of a master curve by Tikhonov regularization.
+
+    The moduli are E′(ω) = E_inf + ∫ H ω²τ²/(1 + ω²τ²) d ln τ and E″(ω) = ∫ H ωτ/(1 + ω²τ²)
+    d ln τ (or E(t) = E_inf + ∫ H e^(−t/τ) d ln τ), on ``per_decade`` points of ln τ over the
+    data's reduced range and half a decade beyond. H ≥ 0 minimizes the relative residuals
+    plus λ times the squared second differences of H; λ is the generalized cross-validation
+    minimum of the same problem without the sign constraint, then the constrained problem is
+    solved by non-negative least squares on the stacked system.
+    """
+    from scipy.optimize import nnls
+
+    x = np.asarray(master.points["x"], dtype=float)
+    moduli = [np.asarray(m, dtype=float) for m in master.points["moduli"]]
+    lo, hi = x.min() - 0.5 * _LN10, x.max() + 0.5 * _LN10
+    n_tau = max(8, round((hi - lo) / _LN10 * per_decade))
+    tau = np.exp(-np.linspace(lo, hi, n_tau))[::-1]
+    step = float(np.log(tau[1] / tau[0]))
+    K = [k * step for k in _kernels(x, tau, master.domain)]
+    if solid:
+        K = [np.column_stack([k, np.ones(x.size) if p == 0 else np.zeros(x.size)])
+             for p, k in enumerate(K)]
+    data = [np.exp(m) for m in moduli]
+    A = np.vstack([k / d[:, None] for k, d in zip(K, data, strict=True)])
+    b = np.ones(A.shape[0])
+    D = np.diff(np.eye(n_tau), n=2, axis=0)
+    if solid:
+        D = np.column_stack([D, np.zeros(D.shape[0])])
+    # the scale of the penalty: that of the data term, so that λ is dimensionless
+    scale = float(np.linalg.norm(A, 2)) ** 2 / max(float(np.linalg.norm(D, 2)) ** 2, 1e-300)
+    AtA, DtD, Atb = A.T @ A, D.T @ D, A.T @ b
+    best, lam = math.inf, 1.0
+    for trial in 10.0 ** np.arange(-12, 1.1, 0.5):
+        M = AtA + trial * scale * DtD
+        try:
+            h = np.linalg.solve(M, Atb)
+            trace = float(np.trace(np.linalg.solve(M, AtA)))
+        except np.linalg.LinAlgError:
+            continue
+        rss = float(np.sum((A @ h - b) ** 2))
+        score = b.size * rss / max(b.size - trace, 1.0) ** 2
+        if score < best:
+            best, lam = score, float(trial)
+    h, _ = nnls(np.vstack([A, math.sqrt(lam * scale) * D]), np.r_[b, np.zeros(D.shape[0])],
+                maxiter=50 * A.shape[1])
+    model = [k @ h for k in K]
+    with np.errstate(divide="ignore"):
+        r = np.concatenate([np.log(np.maximum(m, 1e-300)) - y
+                            for m, y in zip(model, moduli, strict=True)])
+    return ContinuousSpectrum(tau=tau, H=h[:n_tau], E_inf=float(h[-1]) if solid else 0.0,
+                              lam=lam, rms_log=float(np.sqrt(np.mean(r**2))),
+                              T_ref=master.T_ref, domain=master.domain,
+                              shear_factor=shear_factor)
