@@ -284,7 +284,7 @@ def _gcv_lambda(B: np.ndarray, ys: list[np.ndarray], D: np.ndarray) -> float:
 
 def fit_master_curve(sweeps: list[Sweep], *, T_ref: float | None = None,
                      vertical: str = "none", domain: str = "frequency",
-                     start=None) -> MasterCurve:
+                     start=None, parts: str = "both") -> MasterCurve:
     """Shift factors and master curve of ``sweeps`` (see the module docstring).
 
     Parameters
@@ -300,7 +300,11 @@ def fit_master_curve(sweeps: list[Sweep], *, T_ref: float | None = None,
         temperature, shared by E′ and E″).
     start
         Starting ln a_T, one per sweep in the order given (a law's, say); by default the
-        pairwise overlaps.
+        sweeps placed one at a time.
+    parts
+        ``"both"`` (E′ and E″ together) or ``"storage"`` (E′ alone, as pyvisco and
+        mastercurves shift): where E″ does not superpose with E′'s shifts (a material that is
+        not thermorheologically simple) the two give different shifts, and the check says so.
 
     Raises
     ------
@@ -311,6 +315,10 @@ def fit_master_curve(sweeps: list[Sweep], *, T_ref: float | None = None,
         raise FitError(f"vertical shift is 'none', 'temperature' or 'fit', not {vertical!r}")
     if domain not in ("frequency", "time"):
         raise FitError(f"domain is 'frequency' or 'time', not {domain!r}")
+    if parts not in ("both", "storage"):
+        raise FitError(f"parts is 'both' or 'storage', not {parts!r}")
+    if parts == "storage":
+        sweeps = [Sweep(s.T, s.omega, s.storage, None, s.name) for s in sweeps]
     rejected: list[tuple[str, str]] = []
     data, start, i_ref = _prepare(sweeps, T_ref, domain, start, rejected)
     problem = _Problem(data, start, i_ref, vertical)
