@@ -54,7 +54,8 @@ from plgafit.errors import FitError
 
 logger = logging.getLogger(__name__)
 
-__all__ = ["KNOTS_PER_DECADE", "SUPERPOSITION_LIMIT", "MasterCurve", "Sweep", "fit_master_curve"]
+__all__ = ["GCV_GRID", "KNOTS_PER_DECADE", "SUPERPOSITION_LIMIT", "MasterCurve", "Sweep",
+           "fit_master_curve", "gcv_weight"]
 
 #: Knots of the master-curve splines per decade of reduced frequency: a relaxation spectrum
 #: changes over a decade or more, so four knots follow it with the penalty holding the gaps.
@@ -210,7 +211,7 @@ def _placed_curve(data, shift, placed) -> tuple[np.ndarray, list[np.ndarray]]:
         return x, ys
     t = _knots(x.min() - 1e-9, x.max() + 1e-9)
     B, D = _design(t, x), _penalty(t.size - 4)
-    lam = _gcv_lambda(B, ys, D)
+    lam = gcv_weight(B, ys, D)
     A = B.T @ B + lam * D.T @ D
     grid = np.arange(x.min(), x.max(), 0.02 * _LN10)
     G = _design(t, grid)
@@ -262,13 +263,17 @@ def _penalty(m: int) -> np.ndarray:
     return np.diff(np.eye(m), n=2, axis=0)
 
 
-def _gcv_lambda(B: np.ndarray, ys: list[np.ndarray], D: np.ndarray) -> float:
-    """The penalty weight minimizing generalized cross-validation of the curves ``ys`` (one
-    per part, on the same basis ``B``) for fixed shifts."""
+#: The penalty weights GCV chooses among, by default.
+GCV_GRID = 10.0 ** np.arange(-8, 4.1, 0.5)
+
+
+def gcv_weight(B: np.ndarray, ys: list[np.ndarray], D: np.ndarray, grid=GCV_GRID) -> float:
+    """The weight λ of the penalty ||D c||² minimizing generalized cross-validation of the
+    penalized least-squares fits of ``ys`` (one per part, on the same basis ``B``)."""
     best, best_lam = math.inf, 1.0
     BtB, DtD = B.T @ B, D.T @ D
     n = sum(y.size for y in ys)
-    for lam in 10.0 ** np.arange(-8, 4.1, 0.5):
+    for lam in grid:
         A = BtB + lam * DtD
         try:
             cs = [np.linalg.solve(A, B.T @ y) for y in ys]
@@ -369,7 +374,7 @@ class _Problem:
         self.m = self.t.size - 4
         self.D = _penalty(self.m)
         B0 = _design(self.t, xr)
-        self.lam = _gcv_lambda(B0, self.y, self.D)
+        self.lam = gcv_weight(B0, self.y, self.D)
         self.free = [i for i in range(n_T) if i != i_ref]
         self.n_s = len(self.free)
         self.n_b = self.n_s if vertical == "fit" else 0
@@ -432,7 +437,7 @@ class _Problem:
         sol = self._least_squares(self.p0)
         for _ in range(2):
             s, b, _ = self.unpack(sol.x)
-            again = _gcv_lambda(_design(self.t, self._reduced(s)),
+            again = gcv_weight(_design(self.t, self._reduced(s)),
                                 [yp - b[self.idx] for yp in self.y], self.D)
             if again == self.lam:
                 break
@@ -507,7 +512,7 @@ def _vgp(data) -> np.ndarray:
     t = _knots(mag.min() - 1e-9, mag.max() + 1e-9)
     B = _design(t, mag)
     D = _penalty(t.size - 4)
-    lam = _gcv_lambda(B, [delta], D)
+    lam = gcv_weight(B, [delta], D)
     c = np.linalg.solve(B.T @ B + lam * D.T @ D, B.T @ delta)
     r = delta - B @ c
     own = [_within(m, [dl]) for m, dl in

@@ -36,6 +36,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from plgafit.errors import FitError
+from plgafit.fitting.master_curve import gcv_weight
 from plgafit.models.viscoelastic import (
     prony_loss,
     prony_relaxation,
@@ -135,7 +136,7 @@ def _fit_grid(x, moduli, tau, domain, solid: bool):
 
     K = _kernels(x, tau, domain)
     data = [np.exp(m) for m in moduli]
-    cols = [np.column_stack([k, np.ones(x.size) if (p == 0 and solid) else np.zeros(x.size)])
+    cols = [np.column_stack([k, np.ones(x.size) if p == 0 else np.zeros(x.size)])
             if solid else k for p, k in enumerate(K)]
     A = np.vstack([c / d[:, None] for c, d in zip(cols, data, strict=True)])
     coef, _ = nnls(A, np.ones(A.shape[0]), maxiter=50 * A.shape[1])
@@ -321,19 +322,7 @@ def fit_continuous_spectrum(master, *, per_decade: float = 10.0,
         D = np.column_stack([D, np.zeros(D.shape[0])])
     # the scale of the penalty: that of the data term, so that λ is dimensionless
     scale = float(np.linalg.norm(A, 2)) ** 2 / max(float(np.linalg.norm(D, 2)) ** 2, 1e-300)
-    AtA, DtD, Atb = A.T @ A, D.T @ D, A.T @ b
-    best, lam = math.inf, 1.0
-    for trial in 10.0 ** np.arange(-12, 1.1, 0.5):
-        M = AtA + trial * scale * DtD
-        try:
-            h = np.linalg.solve(M, Atb)
-            trace = float(np.trace(np.linalg.solve(M, AtA)))
-        except np.linalg.LinAlgError:
-            continue
-        rss = float(np.sum((A @ h - b) ** 2))
-        score = b.size * rss / max(b.size - trace, 1.0) ** 2
-        if score < best:
-            best, lam = score, float(trial)
+    lam = gcv_weight(A, [b], math.sqrt(scale) * D, grid=10.0 ** np.arange(-12, 1.1, 0.5))
     h, _ = nnls(np.vstack([A, math.sqrt(lam * scale) * D]), np.r_[b, np.zeros(D.shape[0])],
                 maxiter=50 * A.shape[1])
     model = [k @ h for k in K]
