@@ -6,7 +6,9 @@ Usage::
 
 One folder per Table 2 state (PHYSICS.md §4), each with the measurements an annealed state
 needs: stress relaxation at 40-65 °C (η_m), three DMA temperature ramps (Tg) and the contact
-angles (γ). The materials are :func:`plgafit.synth.annealed.state_truth`; the protocol and the
+angles (γ); the 2 h state also has frequency sweeps at 25-65 °C, so that each route to a state's
+SLS arm (its own sweeps, or the dry arm moved by its ramps' Tg shift) meets a known truth. The
+materials are :func:`plgafit.synth.annealed.state_truth`; the protocol and the
 noise are those of ``data/plga-dry`` (its relaxation tails thinned after 10 s). The unannealed
 state is ``data/plga-dry`` itself. The same seed gives byte-identical files.
 """
@@ -32,6 +34,8 @@ REPO = Path(__file__).resolve().parents[1]
 DEFAULT_OUTDIR = REPO / "data" / "plga-annealed"
 PROTOCOL = Protocol(log_thin_after=10.0)
 KINDS = ("stress_relaxation", "dma_temperature_sweep", "contact_angle")
+#: The states whose folder also holds frequency sweeps (τ_s fitted as for the dry film).
+SWEPT = (2.0,)
 
 
 def folder_name(hours: float) -> str:
@@ -70,7 +74,10 @@ def readme_text(seed: int) -> str:
         "`../plga-dry`, to test the card's annealed states against a known truth.", "",
         "Each folder holds stress relaxation at 40-65 °C (TRIOS text), three DMA temperature "
         "ramps at 1 Hz (TRIOS LIMS) and the contact angles (goniometer CSV) of one state, and "
-        "its own `truth.json`. Build the card with every state:", "",
+        "its own `truth.json`. The 2 h folder also holds frequency sweeps at 25-65 °C (TRIOS "
+        "LIMS), from which the card fits that state's SLS arm as it does the dry film's; the "
+        "0.5 and 1 h states take theirs from the ramps' Tg shift (PHYSICS.md §4). Build the "
+        "card with every state:", "",
         "```bash",
         "plgafit card data/plga-dry --annealed 0.5h@65C=data/plga-annealed/0.5h_65C \\",
         "    --annealed 1h@65C=data/plga-annealed/1h_65C "
@@ -101,7 +108,8 @@ def main(argv: list[str] | None = None) -> int:
     for k, hours in enumerate(h for h in TABLE_2 if h > 0):
         folder = args.outdir / folder_name(hours)
         records = generate_dataset(folder, truth=state_truth(hours), protocol=PROTOCOL,
-                                   seed=args.seed + 1 + k, kinds=KINDS)
+                                   seed=args.seed + 1 + k,
+                                   kinds=KINDS + ("dma_frequency_sweep",) * (hours in SWEPT))
         manifest[folder_name(hours)] = [r.path.name for r in records]
     # data documentation, shipped with the data: not listed as an output of plgafit
     write_text_atomic(args.outdir / "README.md", readme_text(args.seed), own=False)

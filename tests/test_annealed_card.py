@@ -54,8 +54,9 @@ def test_every_state_recovers_table_2_within_its_stated_uncertainty(card):
         shift = s["thermal"]["Tg"]["loss_modulus_peak"]["value"] - dry_peak
         assert shift == pytest.approx(Tg - TG_DRY, abs=0.3), h
         assert s["temperature"] == {"value": T65, "unit": "K", "stderr": None}
-        assert {e["kind"] for e in s["inputs"]} == {"stress_relaxation", "dma_temperature_sweep",
-                                                    "contact_angle"}
+        assert {e["kind"] for e in s["inputs"]} == {
+            "stress_relaxation", "dma_temperature_sweep", "contact_angle",
+            *(["dma_frequency_sweep"] if h == 2.0 else [])}
 
 
 def _truth(folder: str) -> dict:
@@ -65,24 +66,34 @@ def _truth(folder: str) -> dict:
 
 
 @pytest.mark.parametrize("T_C", [40.0, 50.0, 65.0])
-def test_each_state_carries_the_fast_arm_its_tg_shift_gives(card, T_C):
-    # issue 21 §1: the states have ramps but no sweeps; tau_s is the dry law moved with the
-    # E'' peak's Tg shift, Q_s unchanged, against the generator's own tau_s (truth.json)
+def test_each_state_carries_the_fast_arm_of_its_own_route(card, T_C):
+    # issue 21 §1: the 0.5 and 1 h states have ramps but no sweeps, and tau_s is the dry law
+    # moved with the E'' peak's Tg shift, Q_s unchanged; the 2 h state has sweeps of its own
+    # and its tau_s is fitted from their loss peaks as the dry film's is. Each against the
+    # generator's own tau_s (truth.json)
     from plgafit.constants import R
 
     T = T_C + ZERO_CELSIUS
     for s, folder in zip(card["annealed"], ("0.5h_65C", "1h_65C", "2h_65C"), strict=True):
+        route = "dma_frequency_sweep" if folder == "2h_65C" else "tau_s_from_tg_shift"
+        assert route in s["fits"], folder
+        assert "tau_s_from_tg_shift" not in s["fits"] or route == "tau_s_from_tg_shift"
         tau_s = s["viscoelastic"]["tau_s"]
         truth = _truth(folder)
         exact = math.log(truth["tau_s0"]) + truth["Q_s"] / (R * T)
         Q = tau_s["Q"]["value"]
         T_ref = tau_s["T_ref"]["value"]
         fitted = math.log(tau_s["at_T_ref"]["value"]) + Q / R * (1 / T - 1 / T_ref)
-        # the stated ln stderr at T_ref (dominated by the Tg's and the E''/tan delta spread,
-        # not by Q: 40-65 °C lies within 15 K of T_ref); 3 of them, 9 checks
-        se = tau_s["at_T_ref"]["stderr"] / tau_s["at_T_ref"]["value"]
+        # the stated ln stderr at T_ref, with Q's share at T (for the moved law dominated by
+        # the Tg's and the E''/tan delta spread; for the swept state 0.1 % at T_ref and Q's
+        # 100 J/mol over 1/T - 1/T_ref); 3 of them, 9 checks
+        dQ = tau_s["Q"]["stderr"] / R * (1 / T - 1 / T_ref)
+        se = math.hypot(tau_s["at_T_ref"]["stderr"] / tau_s["at_T_ref"]["value"], dQ)
         assert abs(fitted - exact) < 3.0 * se, (folder, T_C, fitted - exact, se)
-        assert Q == pytest.approx(card["viscoelastic"]["tau_s"]["Q"]["value"])  # Q_s kept
+        if route == "tau_s_from_tg_shift":   # Q_s kept
+            assert Q == pytest.approx(card["viscoelastic"]["tau_s"]["Q"]["value"])
+        else:                                # Q_s fitted: within 3 of its stderrs of the truth
+            assert abs(Q - truth["Q_s"]) < 3.0 * tau_s["Q"]["stderr"], (Q, tau_s["Q"])
         # the arm is in the state's mu now, with its share stated
         mu = s["viscoelastic"]["mu"]
         assert mu["from"] == ["E_s", "E_r", "tau_s", "tau_m"] and "note" not in mu

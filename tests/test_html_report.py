@@ -86,8 +86,9 @@ def test_the_page_holds_every_fit_figure_and_the_provenance(made):
     alts = re.findall(r'<img alt="([^"]*)" src="data:image/png;base64,', page)
     # the card: relaxation windows and its Arrhenius law, temperature sweeps, the τ_s law, the
     # loss peaks, contact angles, three TGA holds and the rate law (10); each annealed state:
-    # relaxation, its law, sweeps, contact angles (4 × 3); and the healing figure
-    assert len(alts) == 10 + 12 + 1
+    # relaxation, its law, sweeps, contact angles (4 × 3), and for the 2 h state with
+    # frequency sweeps its τ_s law and loss peaks (2); and the healing figure
+    assert len(alts) == 10 + 12 + 2 + 1
     assert sum("Solvent escape" in a for a in alts) == 3
     text = _text(page)
     for e in [*card["inputs"], *(i for s in card["annealed"] for i in s["inputs"])]:
@@ -257,7 +258,7 @@ def test_headless_chromium_renders_every_figure_offline(made):
             title = page.title()
         finally:
             browser.close()
-    assert len(images) == n_img == 23
+    assert len(images) == n_img == 25   # as counted in the test above
     for alt, complete, w, h in images:
         # the PNGs are drawn at 120 dpi on a 6.4 x 5.2 in figure: 768 x 624 px
         assert complete and w >= 600 and h >= 400, alt

@@ -7,7 +7,8 @@ fitters or numpy; each layer takes its list from here and a test checks that eve
 
 from __future__ import annotations
 
-__all__ = ["BASES", "DATUMS", "EXPORT_FORMATS", "FILE_FORMATS", "FIT_KINDS", "HEALING_LEVELS",
+__all__ = ["BASES", "BETWEEN_LAWS", "DATUMS", "EXPORT_FORMATS", "FILE_FORMATS", "FIT_KINDS",
+           "HEALING_LEVELS",
            "KIND_NAMES", "LEVEL_MODULES"]
 
 #: The five measurement kinds (:data:`plgafit.types.KINDS`).
@@ -33,6 +34,10 @@ DATUMS = ("initial", "wall")
 #: Annealing modes of ``plgafit heal --annealing`` (:mod:`plgafit.healing.material.annealing`):
 #: the card as measured, its last annealed state, or the properties following the solvent lost.
 ANNEALING_MODES = ("none", "full", "coupled")
+#: The laws between two measured annealed states of ``plgafit heal --between``
+#: (:data:`plgafit.models.between_states.INTERPOLATION_EXPONENTS`), and ``spread``: all of them as an
+#: uncertain input of the bands.
+BETWEEN_LAWS = ("spread", "ln_mu", "mu", "inverse_mu")
 
 #: Film-substrate conditions of the healing levels.
 BASES = ("free-slip", "no-slip")

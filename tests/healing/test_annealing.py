@@ -370,8 +370,10 @@ def test_coupled_monte_carlo_and_linear_bands_agree_for_small_normal_inputs(anne
         warnings.simplefilter("ignore", ExtrapolationWarning)
         for T in (45.0, 60.0):
             h = TemperatureHistory.isothermal(ZERO_CELSIUS + T)
-            mc = coupled_time_bands(c, xi, h, n=20_000, seed=2, bands=[95.0])
-            lin = coupled_time_bands(c, xi, h, method="linear", bands=[95.0])
+            # the parameters' propagation alone: the law between the states held at ln mu
+            # (its own spread is uniform in p, which no first-order Gaussian band matches)
+            mc = coupled_time_bands(c, xi, h, n=20_000, seed=2, bands=[95.0], between="ln_mu")
+            lin = coupled_time_bands(c, xi, h, method="linear", bands=[95.0], between="ln_mu")
             w_mc = math.log(mc["high_s"]["95"][0] / mc["low_s"]["95"][0])
             w_lin = math.log(lin["high_s"]["95"][0] / lin["low_s"]["95"][0])
             # normal inputs at 5 % of the card's stderr: first order is exact to O(σ²) and the

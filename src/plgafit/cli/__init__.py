@@ -16,6 +16,7 @@ from plgafit.errors import PlgafitError, PlgafitWarning, UsageError
 from plgafit.vocabulary import ANNEALING_MODES as ANNEALING
 from plgafit.vocabulary import (
     BASES,
+    BETWEEN_LAWS,
     DATUMS,
     EXPORT_FORMATS,
     FILE_FORMATS,
@@ -323,6 +324,13 @@ def _heal_parser(sub, only: str | None) -> None:
                     help="with a card that holds annealed states: the card as measured "
                     "(none), the last state (full), or the properties following the solvent "
                     "lost along the history (coupled, the default for such a card)")
+    sh.add_argument("--between", default="spread", choices=BETWEEN_LAWS,
+                    help="coupled: the law of mu between two measured states, mu^p linear in "
+                    "the solvent lost (ln_mu p = 0, mu p = 1, inverse_mu p = -1); spread (the "
+                    "default) gives the time with ln_mu and draws p in [-1, 1] in the bands")
+    sh.add_argument("--monotone", action="store_true",
+                    help="coupled: replace the states by their weighted fit that rises with "
+                    "the solvent lost, instead of taking them as measured")
     sh.add_argument("--level", default="auto", choices=HEALING_LEVELS)
     sh.add_argument("--table", metavar="FILE",
                     help="master curves for the table level, from plgafit table build "

@@ -264,6 +264,7 @@ def cmd_heal(args) -> int:
                              bands=args.band or (), band_method=args.band_method,
                              draws=args.draws, seed=args.seed,
                              assume=dict(args.assume_stderr or []),
+                             between=args.between, monotone=args.monotone,
                              extrapolate=args.extrapolate, progress=bar)
     finally:
         if bar is not None:
@@ -307,6 +308,8 @@ def _heal_table(geometry, fractions, out) -> str:
         lines.append(f"  {T}  {times}")
         if "final_depth" in e:   # a solid: healing stops short
             lines.append(f"  {'':7}  {e['notes'][0]}")
+        if e.get("annealing", {}).get("outside_extremes"):
+            lines.append(f"  {'':7}  {e['annealing']['notes'][-1]}")
         band = e.get("band")
         for b in (band or {}).get("bands_percent", []):
             key = format(b, "g")
@@ -319,6 +322,9 @@ def _heal_table(geometry, fractions, out) -> str:
         lo, hi = marked[0]["fitted_range_C"]
         lines.append(f"* extrapolated: outside the viscosity law's fitted range {lo:.2f}-"
                      f"{hi:.2f} °C")
+    lines += [f"annealing: {n}" for n in dict.fromkeys(
+        n for e in out for n in e.get("annealing", {}).get("notes", [])
+        if not e["annealing"].get("outside_extremes") or n != e["annealing"]["notes"][-1])]
     if any("band" in e for e in out):
         b = out[0]["band"]
         how = (f"Monte Carlo, {b['draws']} draws" if b["method"] == "mc"

@@ -29,7 +29,14 @@ from plgafit.constants import MAX_TIME, ZERO_CELSIUS
 from plgafit.errors import LoaderError, UsageError
 from plgafit.healing import FlowLaw, HealingResult, PoreGeometry, TemperatureHistory, heal
 from plgafit.healing.material.annealing import annealing_mode
+from plgafit.healing.material.property_model import (
+    gap_to_measure,
+    history_temperatures,
+    non_monotone,
+    outside_extremes,
+)
 from plgafit.healing.process.population import PorePopulation
+from plgafit.units import readable_duration
 
 __all__ = ["DESIGN_FILES", "MAX_PROFILES", "HealingPrediction", "HealingTimesFit", "PorePopulation",
            "build_table", "check_design_output", "check_temperatures", "design",
@@ -52,8 +59,9 @@ _BAND_SOURCE = {
 _GENERAL_BAND_SOURCE = ("the card's gamma, the ln moduli of its Prony series with their "
                         "covariance and the shift law's parameters with theirs; t = xi mu(T)/"
                         "gamma, mu(T) = a_T(T) mu(T_ref)")
-_COUPLED_DEFINITION = ("gamma(X) and mu(T, X) interpolated linearly in X between the card's "
-                       "states, X(t) the solvent lost along the history (Eq. 14)")
+_COUPLED_DEFINITION = ("gamma(X) linear and {law} linear in X between the card's {states}, "
+                       "X(t) the solvent lost along the history (Eq. 14)")
+_LAW_WORDS = {"ln_mu": "ln mu", "mu": "mu", "inverse_mu": "1/mu"}
 
 
 def material_card(path: str | os.PathLike, assume: dict[str, float] | None = None) -> dict:
@@ -128,6 +136,7 @@ def predict(geometry: PoreGeometry, *, card: dict | None = None, law: FlowLaw | 
             time_budget: float | None = 600.0, table: str | os.PathLike | None = None,
             bands: Sequence[float] = (), band_method: str = "mc", draws: int = 10_000,
             seed: int | None = 0, assume: dict[str, float] | None = None,
+            between: str = "spread", monotone: bool = False,
             extrapolate: bool = False, curve: bool = True,
             progress: Callable[[float], None] | None = None) -> HealingPrediction:
     """The healing times of one pore from a card (or a flow law), along isothermal holds at
@@ -155,6 +164,11 @@ def predict(geometry: PoreGeometry, *, card: dict | None = None, law: FlowLaw | 
         (:mod:`plgafit.healing.uncertainty.bands`): Monte Carlo (``mc``, ``draws`` draws, ``seed``)
         or first order (``linear``); ``assume`` gives relative stderrs to inputs the card states
         without one.
+    between, monotone
+        The coupled mode's law between the measured states (PHYSICS.md §4): ``spread`` (the
+        default) gives the card's own time with ln μ linear in X and draws the law in the
+        bands (μ^p linear, p uniform in [−1, 1]); ``ln_mu``, ``mu`` or ``inverse_mu`` holds it.
+        ``monotone`` replaces the states by their weighted fit non-decreasing in X.
     extrapolate
         Compute at temperatures outside the material's plausible range.
     curve
@@ -179,6 +193,8 @@ def predict(geometry: PoreGeometry, *, card: dict | None = None, law: FlowLaw | 
     if law is None:
         law = FlowLaw.from_card(card)
     mode, annealed = annealing_mode(card, mode)
+    if annealed is not None:
+        annealed = annealed.with_law("ln_mu" if between == "spread" else between, monotone)
     if mode == "full":
         law = annealed.law("full")
     profiles = _check_profiles(profiles)
@@ -214,8 +230,10 @@ def predict(geometry: PoreGeometry, *, card: dict | None = None, law: FlowLaw | 
         out.entries.append(entry)
     if bands:
         material = annealed.fully_annealed(card) if mode == "full" else card
-        _add_bands(material, runs, out, coupled=mode == "coupled", bands=list(bands),
-                   method=band_method, draws=draws, seed=seed, assume=dict(assume or {}))
+        coupled = {"between": between, "monotone": monotone, "material": annealed}
+        _add_bands(material, runs, out, coupled=coupled if mode == "coupled" else None,
+                   bands=list(bands), method=band_method, draws=draws, seed=seed,
+                   assume=dict(assume or {}))
     return out
 
 
@@ -287,9 +305,16 @@ def _solid_prediction(card: dict, geometry: PoreGeometry, runs, fractions, *, ba
 def _apply_annealing(entry: dict, mode: str, annealed, law, history, res) -> None:
     """Record the mode; for ``coupled``, replace the times and the curve by the coupled
     prediction (the same reduced times, reached along X(t))."""
-    entry["annealing"] = {"mode": mode, "states": list(annealed.labels),
-                          "solvent_state_X": list(annealed.X),
-                          "notes": annealed.check(history)}
+    violations = non_monotone(annealed, history_temperatures(history))
+    info = entry["annealing"] = {
+        "mode": mode, "states": list(annealed.labels), "solvent_state_X": list(annealed.X),
+        "between": annealed.between,
+        "property_model": "monotone fit" if annealed.monotone else "the states as measured",
+        "monotone_in_X": not violations, "non_monotone": violations,
+        "notes": annealed.check(history)}
+    if violations:
+        info["notes"].append("the states are not monotone in X beyond their errors: "
+                             + "; ".join(v["words"] for v in violations))
     if mode != "coupled":
         return
     curve_t = np.asarray(entry["curve"]["t_s"]) if "curve" in entry else np.zeros(0)
@@ -298,21 +323,32 @@ def _apply_annealing(entry: dict, mode: str, annealed, law, history, res) -> Non
     times = annealed.time_at(history, xi)  # one integration for the fractions and the curve
     for h, t in zip(entry["healing"], times[:len(res.xi)], strict=True):
         h["t_s"] = float(t)
+    info["extremes_s"] = {m: history.time_at(annealed.held(m), res.xi).tolist()
+                          for m in ("none", "full")}
+    why = outside_extremes(times[:len(res.xi)], info["extremes_s"]["none"],
+                           info["extremes_s"]["full"], violations)
+    info["outside_extremes"] = why is not None
+    if why is not None:
+        info["notes"].append(why)
     if "curve" in entry:
         coupled = np.zeros_like(curve_t)
         coupled[on] = times[len(res.xi):]
         entry["curve"]["t_s"] = coupled.tolist()
-    entry["material"] = dict(entry["material"], definition=_COUPLED_DEFINITION)
+    entry["material"] = dict(entry["material"], definition=_COUPLED_DEFINITION.format(
+        law=_LAW_WORDS[annealed.between],
+        states="states' monotone fit" if annealed.monotone else "states"))
 
 
-def _add_bands(card: dict, runs, out: HealingPrediction, *, coupled: bool, bands, method: str,
-               draws: int, seed, assume: dict) -> None:
+def _add_bands(card: dict, runs, out: HealingPrediction, *, coupled: dict | None, bands,
+               method: str, draws: int, seed, assume: dict) -> None:
     """Each entry's ``band``: median and bands of its healing times (issue 11 §3), from the
     reduced times ξ of the run and the correlated uncertainties of ``card``
     (:func:`plgafit.healing.uncertainty.bands.healing_time_bands`, or along a history
-    :func:`~plgafit.healing.uncertainty.bands.history_time_bands`; ``coupled``: every state's and
-    the solvent kinetics' uncertainties,
-    :func:`~plgafit.healing.uncertainty.bands.coupled_time_bands`).
+    :func:`~plgafit.healing.uncertainty.bands.history_time_bands`; ``coupled`` (the law
+    between the states, the property model and the annealed material): every state's and
+    the solvent kinetics' uncertainties and the law's,
+    :func:`~plgafit.healing.uncertainty.bands.coupled_time_bands`, with what the law makes up
+    of the band and the gap that decides it, :func:`_interpolation_notes`).
     """
     from plgafit.healing.uncertainty.bands import (
         coupled_time_bands,
@@ -324,7 +360,11 @@ def _add_bands(card: dict, runs, out: HealingPrediction, *, coupled: bool, bands
     for (T, history), res, entry in zip(runs, out.results, out.entries, strict=True):
         # the same seed for every temperature: the bands of one run come from the same draws
         if coupled:
-            band = coupled_time_bands(card, res.xi, history, **options)
+            band = coupled_time_bands(card, res.xi, history, between=coupled["between"],
+                                      monotone=coupled["monotone"], **options)
+            at = "" if T is None else f"at {T - ZERO_CELSIUS:g} °C: "
+            band["notes"] += [at + n for n in _interpolation_notes(band, coupled["material"],
+                                                                   history)]
         elif T is None:
             band = history_time_bands(card, res.xi, history, **options)
         else:
@@ -337,8 +377,38 @@ def _add_bands(card: dict, runs, out: HealingPrediction, *, coupled: bool, bands
             "median_s": band["median_s"], "low_s": band["low_s"], "high_s": band["high_s"],
             "exact_inputs": band["exact"], "notes": band["notes"],
             "source": _GENERAL_BAND_SOURCE if read(card).model == "spectrum" else
-            _BAND_SOURCE[coupled],
+            _BAND_SOURCE[coupled is not None],
         }
+        if "interpolation" in band:
+            entry["band"]["interpolation"] = band["interpolation"]
+
+
+#: The share of a coupled band's variance above which the gap between measured states, not
+#: the states' own errors, decides the time (issue 21 §3)
+DECIDING_SHARE = 0.5
+
+
+def _interpolation_notes(band: dict, material, history) -> list[str]:
+    """What the law between the states makes up of a coupled band and, where it decides the
+    time, the gap and the anneal that would close it most
+    (:func:`plgafit.healing.material.property_model.gap_to_measure`)."""
+    share = band["interpolation"]["share_of_variance"]
+    if share is None:
+        return []
+    k = int(np.argmax(share))
+    laws = ", ".join(f"{name} linear {v[k]:.4g} s"
+                     for name, v in band["interpolation"]["times_s"].items())
+    notes = [f"the law between the measured states (mu^p linear in X, p uniform in [-1, 1]) "
+             f"makes up {100 * share[k]:.0f} % of the variance of ln t ({laws})"]
+    if share[k] >= DECIDING_SHARE:
+        gap = gap_to_measure(material, history, float(band["median_s"][k]))
+        if gap is not None:
+            a, b = gap["between"]
+            notes.append(f"the gap between the states {a} and {b} decides this time "
+                         f"({100 * gap['share']:.0f} % of the law's effect): a state annealed "
+                         f"{readable_duration(3600 * gap['hours'])} at "
+                         f"{gap['temperature_C']:g} °C (X = {gap['X']:.2f}) would close it most")
+    return notes
 
 
 # ---- the inverse: γ/μ0 and Q from observed healing times ----------------------------------------

@@ -15,9 +15,11 @@ is the state X = 1 − exp(−A(T_a) h).
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,6 +30,13 @@ from plgafit.errors import ExtrapolationWarning, HealingError, UsageError
 from plgafit.healing.history import TemperatureHistory, celsius_span
 from plgafit.healing.material import coupled
 from plgafit.healing.material.flow import LN_VISCOSITY_MAX, FlowLaw
+from plgafit.healing.uncertainty.inputs import material_uncertainty
+from plgafit.models.between_states import (
+    INTERPOLATION_EXPONENTS,
+    MONOTONE_SD_FLOOR,
+    ln_mu_between,
+    monotone_states,
+)
 from plgafit.models.arrhenius import ln_tau
 from plgafit.models.solvent import fraction_lost
 
@@ -122,10 +131,14 @@ class AnnealedMaterial:
 
     The states are the card itself (X = 0) and each of its ``annealed`` entries at
     X_k = 1 − exp(−A(T_a) h_k), the solvent its anneal of h_k hours at T_a removed by the
-    card's own Eq. 14 kinetics. Between two states, ln μ(T) and γ are interpolated linearly in
-    X; beyond the last state they are held at it (a film cannot be more annealed than its
-    solvent allows, and nothing was measured there). Below the Tg of a state its Arrhenius
-    laws, fitted above Tg, are extrapolated (:meth:`check`).
+    card's own Eq. 14 kinetics. Between two states γ is linear in X and μ^p is, with the
+    exponent p of the law ``between`` them
+    (:data:`plgafit.models.between_states.INTERPOLATION_EXPONENTS`; by default ln μ linear); beyond
+    the last state they are held at it (a film cannot be more annealed than its solvent
+    allows, and nothing was measured there). With ``monotone`` the states'
+    ln μ(T) are first replaced by their weighted fit non-decreasing in X
+    (:func:`plgafit.models.between_states.monotone_states`, weights 1/σ² from ``sd``). Below the Tg of
+    a state its Arrhenius laws, fitted above Tg, are extrapolated (:meth:`check`).
     """
 
     kinetics: SolventKinetics
@@ -133,10 +146,18 @@ class AnnealedMaterial:
     laws: tuple[FlowLaw, ...]
     labels: tuple[str, ...]
     Tg: tuple[float | None, ...]
+    between: str = "ln_mu"
+    monotone: bool = False
+    #: the anneal temperature (K) of each state, None for the unannealed card
+    anneal_T: tuple[float | None, ...] = ()
+    #: σ of each state's ln μ(T), first order from its card's uncertainties: T (K) → (K, T)
+    sd: Callable | None = None
 
     @classmethod
-    def from_card(cls, card) -> AnnealedMaterial:
-        """The card's states, ordered by X.
+    def from_card(cls, card, *, between: str = "ln_mu", monotone: bool = False
+                  ) -> AnnealedMaterial:
+        """The card's states, ordered by X, with the law ``between`` them and, with
+        ``monotone``, the property model non-decreasing in X.
 
         Raises
         ------
@@ -151,19 +172,47 @@ class AnnealedMaterial:
         if not states:
             raise UsageError("the card holds no annealed states (plgafit card --annealed)")
         kinetics = SolventKinetics.from_card(view)
-        rows = [(0.0, FlowLaw.from_card(view), "unannealed", _tg(view))]
+        rows = [(0.0, FlowLaw.from_card(view), "unannealed", _tg(view), None)]
         for s in states:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", ExtrapolationWarning)  # the anneal T
                 X = kinetics.state_of_anneal(s.hours, s.temperature)
-            rows.append((X, FlowLaw.from_card(s.card), s.label, _tg(s.card)))
-        rows.sort(key=lambda r: r[0])
-        Xs = [r[0] for r in rows]
+            rows.append((X, FlowLaw.from_card(s.card), s.label, _tg(s.card), s.temperature))
+        Xs = sorted(r[0] for r in rows)
         if any(b - a <= 1e-9 for a, b in itertools.pairwise(Xs)):
             raise UsageError("two states of the card have the same solvent state X: "
                              "their anneals removed the same solvent")
+        _check_between(between)
+        cards = [view, *(s.card for s in states)]
+        sd = _StatesSd(tuple(cards[i] for i in sorted(range(len(rows)),
+                                                       key=lambda i: rows[i][0])))
+        rows.sort(key=lambda r: r[0])
         return cls(kinetics, tuple(Xs), tuple(r[1] for r in rows), tuple(r[2] for r in rows),
-                   tuple(r[3] for r in rows))
+                   tuple(r[3] for r in rows), between=between, monotone=monotone,
+                   anneal_T=tuple(r[4] for r in rows), sd=sd)
+
+    @property
+    def exponent(self) -> float:
+        """p of the law between the states: μ^p linear in X (0: ln μ)."""
+        return INTERPOLATION_EXPONENTS[self.between]
+
+    def with_law(self, between: str | None = None, monotone: bool | None = None
+                 ) -> AnnealedMaterial:
+        """The same states with another law between them, or the monotone property model."""
+        if between is not None:
+            _check_between(between)
+        return dataclasses.replace(
+            self, between=self.between if between is None else between,
+            monotone=self.monotone if monotone is None else monotone)
+
+    def ln_mu_states(self, T) -> np.ndarray:
+        """ln μ_k(T), μ in Pa s, of every state in X order, (K, len(T)): as measured, or the
+        monotone fit of them (``monotone``)."""
+        T = np.atleast_1d(np.asarray(T, dtype=float))
+        ln_mu = np.stack([law.ln_viscosity(T) for law in self.laws])
+        if not self.monotone:
+            return ln_mu
+        return monotone_states(ln_mu, 1.0 / np.maximum(self.sd(T), MONOTONE_SD_FLOOR) ** 2)
 
     def law(self, mode: str) -> FlowLaw:
         """The fixed flow law of ``mode`` ``"none"`` (the card) or ``"full"`` (the last state)."""
@@ -179,18 +228,26 @@ class AnnealedMaterial:
                 "viscoelastic": state.get("viscoelastic", {})}
 
     def ln_rate(self, T, X) -> np.ndarray:
-        """ln(γ(X)/μ(T, X)), γ/μ in m/s: ln μ and γ linear in X between the states."""
+        """ln(γ(X)/μ(T, X)), γ/μ in m/s: γ linear and μ^p linear in X between the states."""
         T, X = np.broadcast_arrays(np.asarray(T, dtype=float), np.asarray(X, dtype=float))
         shape, T, X = T.shape, T.ravel(), np.clip(X.ravel(), self.X[0], self.X[-1])
         states = np.asarray(self.X)
         k = np.clip(np.searchsorted(states, X, side="right") - 1, 0, states.size - 2)
         w = (X - states[k]) / (states[k + 1] - states[k])
-        ln_mu = np.stack([law.ln_viscosity(T) for law in self.laws])   # (states, points)
+        ln_mu = self.ln_mu_states(T)                                    # (states, points)
         gamma = np.array([law.gamma for law in self.laws])
         cols = np.arange(T.size)
-        ln = ln_mu[k, cols] + (ln_mu[k + 1, cols] - ln_mu[k, cols]) * w
+        ln = ln_mu_between(ln_mu[k, cols], ln_mu[k + 1, cols], w, self.exponent)
         g = gamma[k] + (gamma[k + 1] - gamma[k]) * w
         return (np.log(g) - ln).reshape(shape)
+
+    def held(self, which: str) -> _HeldState:
+        """The film held at its first (``none``) or last (``full``) state, as a rate law of
+        :meth:`~plgafit.healing.history.TemperatureHistory.time_at`: the extremes of this
+        property model (for ``monotone``, the fitted end states)."""
+        if which not in ("none", "full"):
+            raise UsageError(f"an end state is 'none' or 'full', not {which!r}")
+        return _HeldState(self, self.X[0] if which == "none" else self.X[-1])
 
     def check(self, history: TemperatureHistory) -> list[str]:
         """Where the coupled prediction is not trustworthy along ``history``, in words."""
@@ -234,6 +291,20 @@ class AnnealedMaterial:
         return out
 
 
+@dataclass(frozen=True)
+class _HeldState:
+    """γ/μ(T) of an :class:`AnnealedMaterial` at a fixed X: a rate law with ``rate(T)``."""
+
+    material: AnnealedMaterial
+    X: float
+
+    def rate(self, T) -> np.ndarray:
+        return np.exp(self.material.ln_rate(T, self.X))
+
+    def check_range(self, T) -> None:
+        """The states' laws warn for themselves when the coupled prediction runs."""
+
+
 class _OneMaterial:
     """An :class:`AnnealedMaterial` as one row of the coupled integrator
     (:class:`plgafit.healing.material.coupled.Rows`)."""
@@ -242,6 +313,7 @@ class _OneMaterial:
         self.material = material
         self.Xk = np.asarray([material.X], dtype=float)
         self.gam = np.asarray([[law.gamma for law in material.laws]], dtype=float)
+        self.exponent = np.asarray([[material.exponent]])
 
     def ln_A(self, T) -> np.ndarray:
         T = np.asarray(T, dtype=float)
@@ -250,8 +322,8 @@ class _OneMaterial:
     def ln_mu(self, T) -> np.ndarray:
         T = np.asarray(T, dtype=float)
         if T.ndim == 1:
-            return np.stack([law.ln_viscosity(T) for law in self.material.laws])[None]
-        return np.stack([law.ln_viscosity(T) for law in self.material.laws], axis=1)
+            return self.material.ln_mu_states(T)[None]
+        return self.material.ln_mu_states(T.ravel()).reshape(-1, *T.shape).swapaxes(0, 1)
 
     def exposure(self, history, t) -> np.ndarray:
         """∫A dt from 0 to each time ``t``, exact for holds and by the history's own quadrature
@@ -284,6 +356,33 @@ def annealing_mode(card: dict | None, mode: str | None = None
                 "the card holds no annealed states (plgafit card --annealed)"))
         return "none", None
     return mode or "coupled", AnnealedMaterial.from_card(card)
+
+
+class _StatesSd:
+    """σ of each state's ln μ(T), first order from its card's stated uncertainties
+    (:meth:`~plgafit.healing.uncertainty.inputs.MaterialUncertainty.ln_mu_sd`), read when
+    first asked: a card without them still heals, and only the monotone model and the
+    monotonicity check need them.
+
+    Raises
+    ------
+    CardError
+        When asked, for a state whose card lacks what an uncertainty needs.
+    """
+
+    def __init__(self, cards: tuple) -> None:
+        self.cards, self._models = cards, None
+
+    def __call__(self, T) -> np.ndarray:
+        if self._models is None:
+            self._models = tuple(material_uncertainty(c) for c in self.cards)
+        return np.stack([m.ln_mu_sd(T) for m in self._models])
+
+
+def _check_between(between: str) -> None:
+    if between not in INTERPOLATION_EXPONENTS:
+        raise UsageError(f"the law between states is one of "
+                         f"{', '.join(INTERPOLATION_EXPONENTS)}, not {between!r}")
 
 
 def _tg(view) -> float | None:

@@ -1,11 +1,12 @@
 """The coupled reduced time along the solvent state: one integrator for one material or many.
 
 Along a history T(t) the film loses solvent, X(t) = 1 − exp(−∫A dt) (Eq. 14), and γ and
-ln μ(T) follow X, linear between the material's states (PHYSICS.md §4). The reduced time is
-ξ(t) = ∫ γ(X)/μ(T, X) dt (PHYSICS.md §3), and a healing fraction is reached when ξ(t) is its
-ξ_f. :func:`times` finds those times for many materials at once, one per row: the card's own
-values (:meth:`plgafit.healing.material.annealing.AnnealedMaterial.time_at`, one row) or the
-Monte Carlo draws of its uncertainties
+μ(T) follow X between the material's states: γ linear in X, μ^p linear in X with each row's
+own exponent p (ln μ linear for p = 0; :func:`plgafit.models.between_states.ln_mu_between`). The
+reduced time is ξ(t) = ∫ γ(X)/μ(T, X) dt (PHYSICS.md §3), and a healing fraction is reached
+when ξ(t) is its ξ_f. :func:`times` finds those times for many materials at once, one per row:
+the card's own values (:meth:`plgafit.healing.material.annealing.AnnealedMaterial.time_at`, one
+row) or the Monte Carlo draws of its uncertainties
 (:meth:`plgafit.healing.uncertainty.inputs.CoupledUncertainty.times`).
 
 The time axis is cut into pieces (:func:`pieces`): geometric from 1e-3 s, cut at the history's
@@ -22,6 +23,7 @@ from typing import Protocol
 
 import numpy as np
 
+from plgafit.models.between_states import ln_mu_between
 from plgafit.models.solvent import fraction_lost
 
 __all__ = ["GL8", "PIECE_K", "RATIO_DRAWS", "RATIO_ONE", "T_MAX", "Rows", "pieces", "times"]
@@ -51,10 +53,12 @@ _BLOCK_NUMBERS = 4e6
 
 class Rows(Protocol):
     """Materials along X, one per row: their states' X_k and γ_k (rows, states), in order of X,
-    ln A(T) of the solvent escape rate, and ln μ_k(T) of every state."""
+    the exponent p (rows, 1) of each row's law between the states, ln A(T) of the solvent
+    escape rate, and ln μ_k(T) of every state."""
 
     Xk: np.ndarray
     gam: np.ndarray
+    exponent: np.ndarray
 
     def ln_A(self, T) -> np.ndarray:
         """ln A, A in 1/s: at shared temperatures (u,) shape (rows, u); at each row's own
@@ -133,7 +137,7 @@ def _ln_rate_at(rows: Rows, t, t_a, S_a, history) -> np.ndarray:
     ln_mu = rows.ln_mu(T)
     mu_lo = np.take_along_axis(ln_mu, k[:, None], axis=1)[:, 0]
     mu_hi = np.take_along_axis(ln_mu, k[:, None] + 1, axis=1)[:, 0]
-    return np.log(g) - (mu_lo + (mu_hi - mu_lo) * w)
+    return np.log(g) - ln_mu_between(mu_lo, mu_hi, w, rows.exponent)
 
 
 def _block_times(rows: Rows, xi, a_all, b_all, history) -> np.ndarray:
@@ -164,7 +168,7 @@ def _block_times(rows: Rows, xi, a_all, b_all, history) -> np.ndarray:
         k, w, g = _interval(rows.Xk, rows.gam, X)
         ln_mu = rows.ln_mu(T_u)                                                   # (d, K, u)
         mu_lo, mu_hi = ln_mu[r[:, None], k, inv[None, :]], ln_mu[r[:, None], k + 1, inv]
-        ln_r = (np.log(g) - (mu_lo + (mu_hi - mu_lo) * w)).reshape(d, P, -1)
+        ln_r = (np.log(g) - ln_mu_between(mu_lo, mu_hi, w, rows.exponent)).reshape(d, P, -1)
         cum = cum_end[:, None] + np.cumsum(np.einsum("dpk,pk->dp", np.exp(ln_r), wp), axis=1)
         for j, x in enumerate(xi):
             sel = np.flatnonzero(np.isnan(out[:, j]) & (cum[:, -1] >= x))

@@ -418,7 +418,8 @@ def _linear_along(mu, t_f, edges, nodes, weights, history, T_end):
 
 
 def coupled_time_bands(card: dict, xi, history, *, method: str = "mc", n: int = 10_000,
-                       seed: int | None = 0, bands=BANDS, assume=None) -> dict:
+                       seed: int | None = 0, bands=BANDS, assume=None,
+                       between: str = "spread", monotone: bool = False) -> dict:
     """Median and central bands of the coupled healing times (``--annealing coupled``).
 
     Every draw of :class:`CoupledUncertainty` (all material states and the solvent kinetics)
@@ -427,52 +428,105 @@ def coupled_time_bands(card: dict, xi, history, *, method: str = "mc", n: int = 
     draw of A. ``method="linear"`` propagates to first order with the gradient of ln t_f taken
     by central differences of the same quadrature (steps of 1e-3 standard errors).
 
-    Parameters and returns as :func:`history_time_bands`.
+    The law between the measured states is an uncertain input too (issue 21 §3): with
+    ``between="spread"`` each draw takes μ^p linear in X with p uniform in [−1, 1], the family
+    from 1/μ linear through ln μ linear to μ linear
+    (:func:`plgafit.models.between_states.ln_mu_between`); to first order p adds the variance
+    (Δ/2)²/3 of a uniform law, Δ = ln t(p = 1) − ln t(p = −1). A named law (``ln_mu``, ``mu``,
+    ``inverse_mu``) holds p fixed: the band of the parameters alone. ``monotone`` takes the
+    property model non-decreasing in X instead of the states as measured.
+
+    Parameters and returns as :func:`history_time_bands`, and ``interpolation``: the law, the
+    time of each named law at the card's values (``times_s``) and, for ``spread``, the share
+    of the variance of ln t the law makes up at each fraction (``share_of_variance``: by a
+    cubic regression of ln t on p over the draws for ``mc``, the first-order ratio for
+    ``linear``).
     """
+    from plgafit.models.between_states import INTERPOLATION_EXPONENTS
+
+    if between != "spread" and between not in INTERPOLATION_EXPONENTS:
+        raise UsageError(f"the law between states is spread or one of "
+                         f"{', '.join(INTERPOLATION_EXPONENTS)}, not {between!r}")
     bands, asked = _request(method, bands, n, 1_000_000), n
-    model = CoupledUncertainty.from_card(assume_stderrs(card, assume))
+    model = CoupledUncertainty.from_card(assume_stderrs(card, assume), monotone=monotone)
     xi, _ = _check_arrays(xi)
     exact = check_exact(model.states, np.asarray(history.temperatures, dtype=float))
-    low, high = {}, {}
+    named = {name: model.times(model.mean[None], xi, history, p)[0]
+             for name, p in INTERPOLATION_EXPONENTS.items()}
+    ln_named = {k: np.log(v) for k, v in named.items()}
+    p_fixed = INTERPOLATION_EXPONENTS.get(between, 0.0)
     if method == "mc":
-        draws = model.draws(n, np.random.default_rng(seed))
-        ln_t = np.log(model.times(draws, xi, history))
-        med, lo, hi = _quantiles(ln_t, bands)
-        if not all(np.all(np.isfinite(q)) for q in (med, *hi.values())):
-            slow = float(np.mean(~np.isfinite(ln_t)))
-            raise HealingError(f"{100 * slow:.2g} % of the draws take longer than "
-                               f"{COUPLED_T_MAX:.0e} s to heal: a band this wide states "
-                               "nothing; ask a narrower band or a higher temperature")
-        median = np.exp(med)
-        for b in bands:
-            low[b], high[b] = np.exp(lo[b]), np.exp(hi[b])
+        rng = np.random.default_rng(seed)
+        draws = model.draws(n, rng)   # first, so a fixed law's band has the same draws
+        q = rng.uniform(-1.0, 1.0, draws.shape[0]) if between == "spread" else p_fixed
+        ln_t = np.log(model.times(draws, xi, history, q))
+        median, low, high = _mc_bands(ln_t, bands)
         n = int(draws.shape[0])
+        share = _law_share(ln_t, q) if between == "spread" else None
     else:
-        x0 = model.mean
-        blocks = list(model.blocks())
-        cols = [i for idx, _, _ in blocks for i in idx]
-        h = np.zeros(x0.size)
-        for idx, cov, _ in blocks:
-            h[idx] = 1e-3 * np.sqrt(np.diag(cov))
-        rows = [x0]
-        for i in cols:
-            e = np.zeros(x0.size)
-            e[i] = h[i]
-            rows += [x0 + e, x0 - e]
-        ln_t = np.log(model.times(np.asarray(rows), xi, history))
-        median = np.exp(ln_t[0])
-        grad = np.zeros((xi.size, x0.size))
-        for j, i in enumerate(cols):
-            if h[i] > 0:
-                grad[:, i] = (ln_t[1 + 2 * j] - ln_t[2 + 2 * j]) / (2 * h[i])
-        parts = [(np.einsum("fi,ij,fj->f", grad[:, idx], cov, grad[:, idx]), dof)
-                 for idx, cov, dof in blocks]
-        var = sum(v for v, _ in parts)
-        denom = sum(v * v / d for v, d in parts if d is not None and math.isfinite(d))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            nu = np.where(denom > 0, var * var / np.where(denom > 0, denom, 1.0), np.inf)
-        for b in bands:
-            k = _t_quantile(nu, 0.5 + b / 200.0)
-            low[b], high[b] = median * np.exp(-k * np.sqrt(var)), median * np.exp(k * np.sqrt(var))
-    return _result(method, asked, n if method == "mc" else None, bands, median, low, high,
-                   exact)
+        law_var = ((ln_named["mu"] - ln_named["inverse_mu"]) / 2.0) ** 2 / 3.0
+        median, low, high, share = _linear_coupled(model, xi, history, bands, p_fixed,
+                                                   law_var if between == "spread" else None)
+    out = _result(method, asked, n if method == "mc" else None, bands, median, low, high,
+                  exact)
+    out["interpolation"] = {"between": between, "monotone": monotone,
+                            "times_s": {k: v.tolist() for k, v in named.items()},
+                            "share_of_variance": None if share is None else share.tolist()}
+    return out
+
+
+def _mc_bands(ln_t: np.ndarray, bands):
+    """Median and bands of the times whose logs are ``ln_t`` (draws, fractions)."""
+    med, lo, hi = _quantiles(ln_t, bands)
+    if not all(np.all(np.isfinite(q)) for q in (med, *hi.values())):
+        slow = float(np.mean(~np.isfinite(ln_t)))
+        raise HealingError(f"{100 * slow:.2g} % of the draws take longer than "
+                           f"{COUPLED_T_MAX:.0e} s to heal: a band this wide states "
+                           "nothing; ask a narrower band or a higher temperature")
+    return (np.exp(med), {b: np.exp(lo[b]) for b in bands}, {b: np.exp(hi[b]) for b in bands})
+
+
+def _law_share(ln_t: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """The share of var(ln t) that the law's exponent p explains at each fraction: the
+    variance of a cubic in p fitted to the draws over theirs (the first-order index of p; p
+    is drawn independently of the parameters, whose effect averages out of the fit)."""
+    V = np.polynomial.legendre.legvander(q, 3)
+    coef, *_ = np.linalg.lstsq(V, ln_t, rcond=None)
+    return np.clip(np.var(V @ coef, axis=0) / np.var(ln_t, axis=0), 0.0, 1.0)
+
+
+def _linear_coupled(model: CoupledUncertainty, xi, history, bands, p: float, law_var):
+    """First-order median, bands and law share: the gradient of ln t by central differences
+    (steps of 1e-3 stderr) at the law ``p``, and the law's own variance ``law_var`` (None:
+    the law held fixed)."""
+    x0 = model.mean
+    blocks = list(model.blocks())
+    cols = [i for idx, _, _ in blocks for i in idx]
+    h = np.zeros(x0.size)
+    for idx, cov, _ in blocks:
+        h[idx] = 1e-3 * np.sqrt(np.diag(cov))
+    rows = [x0]
+    for i in cols:
+        e = np.zeros(x0.size)
+        e[i] = h[i]
+        rows += [x0 + e, x0 - e]
+    ln_t = np.log(model.times(np.asarray(rows), xi, history, p))
+    median = np.exp(ln_t[0])
+    grad = np.zeros((xi.size, x0.size))
+    for j, i in enumerate(cols):
+        if h[i] > 0:
+            grad[:, i] = (ln_t[1 + 2 * j] - ln_t[2 + 2 * j]) / (2 * h[i])
+    parts = [(np.einsum("fi,ij,fj->f", grad[:, idx], cov, grad[:, idx]), dof)
+             for idx, cov, dof in blocks]
+    if law_var is not None:
+        parts.append((law_var, None))
+    var = sum(v for v, _ in parts)
+    denom = sum(v * v / d for v, d in parts if d is not None and math.isfinite(d))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        nu = np.where(denom > 0, var * var / np.where(denom > 0, denom, 1.0), np.inf)
+        share = None if law_var is None else np.where(var > 0, law_var / var, 0.0)
+    low, high = {}, {}
+    for b in bands:
+        k = _t_quantile(nu, 0.5 + b / 200.0)
+        low[b], high[b] = median * np.exp(-k * np.sqrt(var)), median * np.exp(k * np.sqrt(var))
+    return median, low, high, share

@@ -19,6 +19,7 @@ import numpy as np
 from plgafit.card.reader import read
 from plgafit.errors import HealingError, UsageError
 from plgafit.healing.material import coupled
+from plgafit.models.between_states import MONOTONE_SD_FLOOR, monotone_states
 from plgafit.models.arrhenius import ln_tau, ln_tau_jacobian
 from plgafit.models.solvent import fraction_lost
 from plgafit.models.viscoelastic import ln_shear_viscosity, ln_shear_viscosity_jacobian
@@ -178,6 +179,16 @@ class MaterialUncertainty:
             g[:, 5:7] = d[:, 2:3] * ln_tau_jacobian(T, self.T_ref_s)
         return g
 
+    def ln_mu_sd(self, T) -> np.ndarray:
+        """σ of ln μ(T) at each T (K), first order: :meth:`gradient` without γ's column,
+        through each independent block's covariance."""
+        g = self.gradient(T)
+        g[:, 0] = 0.0
+        var = sum(np.einsum("ti,ij,tj->t", g[:, list(idx)],
+                            self.cov[np.ix_(list(idx), list(idx))], g[:, list(idx)])
+                  for idx, _ in self.blocks)
+        return np.sqrt(var)
+
     def draws(self, n: int, rng: np.random.Generator) -> np.ndarray:
         """``n`` parameter vectors: each block from a Student t with its dof (normal without).
 
@@ -319,10 +330,14 @@ class CoupledUncertainty:
     anneals: tuple[tuple[float, float], ...]   # (hours, K) of each annealed state
     rate: MaterialUncertainty                  # names ("ln_A_ref", "Q_A"); sign −1
     offsets: tuple[int, ...]
+    #: each draw's states replaced by their monotone fit in X (weights 1/σ² at the card's
+    #: values), :func:`plgafit.models.between_states.monotone_states`
+    monotone: bool = False
 
     @classmethod
-    def from_card(cls, card: dict) -> CoupledUncertainty:
-        """The card's states and its ``/solvent/rate`` group, with their uncertainties.
+    def from_card(cls, card: dict, *, monotone: bool = False) -> CoupledUncertainty:
+        """The card's states and its ``/solvent/rate`` group, with their uncertainties; with
+        ``monotone``, the property model non-decreasing in X.
 
         Raises
         ------
@@ -353,7 +368,8 @@ class CoupledUncertainty:
                                    np.array([math.log(g.at_T_ref.value), g.Q.value]),
                                    cov, (((0, 1), g.Q.dof),), T_ref_m=g.T_ref)
         offsets = tuple(itertools.accumulate([0] + [m.mean.size for m in mus]))
-        return cls(tuple(mus), tuple((s.hours, s.temperature) for s in states), rate, offsets)
+        return cls(tuple(mus), tuple((s.hours, s.temperature) for s in states), rate, offsets,
+                   monotone)
 
     @property
     def mean(self) -> np.ndarray:
@@ -401,18 +417,33 @@ class CoupledUncertainty:
         ln_mu = np.stack([m.ln_t_shift(p[:, off:off + m.mean.size], T)
                           + np.log(p[:, off])[:, None]
                           for m, off in zip(self.states, self.offsets[:-1], strict=True)], axis=1)
-        return np.take_along_axis(ln_mu, order[:, :, None], axis=1)
+        ln_mu = np.take_along_axis(ln_mu, order[:, :, None], axis=1)
+        if not self.monotone:
+            return ln_mu
+        T = np.asarray(T, dtype=float)
+        sd = self.ln_mu_sd(T.ravel()).reshape(-1, *T.shape)       # (K, u) or (K, d, m)
+        if T.ndim == 1:
+            sd = sd[order]                                         # (d, K, u)
+        else:
+            sd = np.take_along_axis(np.moveaxis(sd, 0, 1), order[:, :, None], axis=1)
+        return monotone_states(ln_mu, 1.0 / np.maximum(sd, MONOTONE_SD_FLOOR) ** 2)
 
-    def times(self, p: np.ndarray, xi, history) -> np.ndarray:
+    def times(self, p: np.ndarray, xi, history, exponent=0.0) -> np.ndarray:
         """Each parameter row's coupled time (s) to each ξ_f, shape (rows, fractions), by the
         one coupled integrator (:func:`plgafit.healing.material.coupled.times`) on pieces of
         ratio :data:`~plgafit.healing.material.coupled.RATIO_DRAWS`, shared by the rows: the
         kinks where a row's X passes a state fall inside pieces (they differ from row to row);
         the error this leaves, against the card's own solution cut at its kinks, is measured
-        in tests/healing/test_annealing.py.
+        in tests/healing/test_annealing.py. ``exponent`` is the law between the states, μ^p
+        linear in X (:func:`plgafit.models.between_states.ln_mu_between`): one p, or one per row.
         """
         a, b = coupled.pieces(history, coupled.RATIO_DRAWS)
-        return coupled.times(_Draws(self, p), xi, history, a, b)
+        q = np.broadcast_to(np.asarray(exponent, dtype=float), (p.shape[0],))[:, None]
+        return coupled.times(_Draws(self, p, q), xi, history, a, b)
+
+    def ln_mu_sd(self, T) -> np.ndarray:
+        """σ of every state's ln μ(T) at the card's values, in the card's order (K, len(T))."""
+        return np.stack([m.ln_mu_sd(T) for m in self.states])
 
 
 @dataclass
@@ -422,6 +453,7 @@ class _Draws:
 
     model: CoupledUncertainty
     p: np.ndarray
+    exponent: np.ndarray
     states: tuple | None = None
 
     def __post_init__(self) -> None:
@@ -436,4 +468,5 @@ class _Draws:
         return self.model._ln_mu(self.p, T, self.order)
 
     def subset(self, rows) -> _Draws:
-        return _Draws(self.model, self.p[rows], tuple(s[rows] for s in self.states))
+        return _Draws(self.model, self.p[rows], self.exponent[rows],
+                      tuple(s[rows] for s in self.states))
