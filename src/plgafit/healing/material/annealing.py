@@ -31,13 +31,13 @@ from plgafit.healing.history import TemperatureHistory, celsius_span
 from plgafit.healing.material import coupled
 from plgafit.healing.material.flow import LN_VISCOSITY_MAX, FlowLaw
 from plgafit.healing.uncertainty.inputs import material_uncertainty
+from plgafit.models.arrhenius import ln_tau
 from plgafit.models.between_states import (
     INTERPOLATION_EXPONENTS,
     MONOTONE_SD_FLOOR,
     ln_mu_between,
     monotone_states,
 )
-from plgafit.models.arrhenius import ln_tau
 from plgafit.models.solvent import fraction_lost
 
 __all__ = ["AnnealedMaterial", "SolventKinetics", "annealing_mode"]

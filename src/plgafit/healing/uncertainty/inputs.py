@@ -19,8 +19,8 @@ import numpy as np
 from plgafit.card.reader import read
 from plgafit.errors import HealingError, UsageError
 from plgafit.healing.material import coupled
-from plgafit.models.between_states import MONOTONE_SD_FLOOR, monotone_states
 from plgafit.models.arrhenius import ln_tau, ln_tau_jacobian
+from plgafit.models.between_states import MONOTONE_SD_FLOOR, monotone_states
 from plgafit.models.solvent import fraction_lost
 from plgafit.models.viscoelastic import ln_shear_viscosity, ln_shear_viscosity_jacobian
 
