@@ -35,8 +35,8 @@ DATUMS = ("initial", "wall")
 #: the card as measured, its last annealed state, or the properties following the solvent lost.
 ANNEALING_MODES = ("none", "full", "coupled")
 #: The laws between two measured annealed states of ``plgafit heal --between``
-#: (:data:`plgafit.models.between_states.INTERPOLATION_EXPONENTS`), and ``spread``: all of them as an
-#: uncertain input of the bands.
+#: (:data:`plgafit.models.between_states.INTERPOLATION_EXPONENTS`), and ``spread``: all of them
+#: as an uncertain input of the bands.
 BETWEEN_LAWS = ("spread", "ln_mu", "mu", "inverse_mu")
 
 #: Film-substrate conditions of the healing levels.

@@ -206,3 +206,37 @@ def test_the_shipped_states_are_non_monotone_beyond_their_errors(material):
     # SLS arm's small share: at least 2x (eta_m alone: e^(-45.36 + 49.80 + 49.96 - 53.35))
     v = next(v for v in found if v["higher"] == "1 h at 65 °C")
     assert v["ratio"] > 2.0 and v["z"] > 2.0
+
+
+def test_the_extremes_crossing_is_where_their_rates_meet(card):
+    # a 2 h state 20x faster in tau_m crosses the unannealed film inside 10-65 °C; the card's
+    # own crossing against brentq on the two cards' flow laws (FlowLaw, not the draws' code),
+    # and the draws' 95 % interval holds it
+    from scipy.optimize import brentq
+
+    from plgafit.healing import FlowLaw
+    from plgafit.healing.uncertainty.crossing import crossing_words, extremes_crossing
+
+    fast = copy.deepcopy(card)
+    g = next(s for s in fast["annealed"] if s["hours"] == 2.0)["viscoelastic"]["tau_m"]
+    g["at_T_ref"]["value"] /= 20.0
+    g["prefactor"]["value"] /= 20.0
+    none = FlowLaw.from_card(fast)
+    full = FlowLaw.from_card(next(s for s in fast["annealed"] if s["hours"] == 2.0) | {
+        k: v for k, v in fast.items() if k not in ("annealed", "viscoelastic", "surface",
+                                                   "thermal")})
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ExtrapolationWarning)
+        T_x = brentq(lambda T: math.log(float(none.rate(T)) / float(full.rate(T))),
+                     ZERO_CELSIUS + 10, ZERO_CELSIUS + 65, xtol=1e-9)
+        T = ZERO_CELSIUS + np.arange(10.0, 65.01, 0.5)
+        c = extremes_crossing(fast, T, n=4000)
+    # linear interpolation of a smooth ln-ratio over 0.5 K: within 1e-3 K
+    assert c["card_C"] == pytest.approx(T_x - ZERO_CELSIUS, abs=1e-3)
+    lo, hi = c["interval_95_C"]
+    assert lo < c["card_C"] < hi and c["share"] > 0.5
+    assert "cross at" in crossing_words(c)
+    # the shipped card's extremes do not cross (PHYSICS.md §4): under 5 % of draws do
+    shipped = extremes_crossing(card, T, n=4000)
+    assert shipped["card_C"] is None and shipped["share"] < 0.05
+    assert "do not cross" in crossing_words(shipped)

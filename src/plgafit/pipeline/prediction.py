@@ -62,6 +62,8 @@ _GENERAL_BAND_SOURCE = ("the card's gamma, the ln moduli of its Prony series wit
 _COUPLED_DEFINITION = ("gamma(X) linear and {law} linear in X between the card's {states}, "
                        "X(t) the solvent lost along the history (Eq. 14)")
 _LAW_WORDS = {"ln_mu": "ln mu", "mu": "mu", "inverse_mu": "1/mu"}
+#: How a note on states non-monotone beyond their errors begins
+NON_MONOTONE_NOTE = "the states are not monotone in X beyond their errors: "
 
 
 def material_card(path: str | os.PathLike, assume: dict[str, float] | None = None) -> dict:
@@ -313,8 +315,7 @@ def _apply_annealing(entry: dict, mode: str, annealed, law, history, res) -> Non
         "monotone_in_X": not violations, "non_monotone": violations,
         "notes": annealed.check(history)}
     if violations:
-        info["notes"].append("the states are not monotone in X beyond their errors: "
-                             + "; ".join(v["words"] for v in violations))
+        info["notes"].append(NON_MONOTONE_NOTE + "; ".join(v["words"] for v in violations))
     if mode != "coupled":
         return
     curve_t = np.asarray(entry["curve"]["t_s"]) if "curve" in entry else np.zeros(0)

@@ -192,10 +192,11 @@ def healing_table(card: dict, temperatures_C=HEALING_TEMPERATURES_C, *, seed: in
     """
     import pandas as pd
 
-    from plgafit.healing import FlowLaw, PoreGeometry, TemperatureHistory
+    from plgafit.healing import FlowLaw, PoreGeometry
     from plgafit.healing.material.annealing import annealing_mode
+    from plgafit.healing.uncertainty.crossing import crossing_words, extremes_crossing
     from plgafit.pipeline import REFERENCE_PORE
-    from plgafit.pipeline.prediction import predict
+    from plgafit.pipeline.prediction import NON_MONOTONE_NOTE, predict
 
     pore = PoreGeometry.from_volume(REFERENCE_PORE["V0"], REFERENCE_PORE["aspect"],
                                     REFERENCE_PORE["H0"])
@@ -211,7 +212,7 @@ def healing_table(card: dict, temperatures_C=HEALING_TEMPERATURES_C, *, seed: in
                           extrapolate=True, curve=False)
             for t, entry in zip(T, run.entries, strict=True):
                 band = entry["band"]
-                band_notes += band["notes"]
+                band_notes += entry.get("annealing", {}).get("notes", []) + band["notes"]
                 rows.append({
                     "annealing": mode, "T [°C]": t - ZERO_CELSIUS,
                     "t85, card values [h]": entry["healing"][0]["t_s"] / 3600.0,
@@ -227,11 +228,16 @@ def healing_table(card: dict, temperatures_C=HEALING_TEMPERATURES_C, *, seed: in
     if outside:
         notes.append(f"At {', '.join(outside)} °C the card's laws are extrapolated (fitted "
                      f"{lo - ZERO_CELSIUS:.1f}-{hi - ZERO_CELSIUS:.1f} °C).")
+    # the states' monotonicity once, at the hottest temperature, where it is worst
+    worst = [n for n in band_notes if n.startswith(NON_MONOTONE_NOTE)][-1:]
+    notes += [f"{n[0].upper()}{n[1:]}." for n in dict.fromkeys(
+        n for n in band_notes if not n.startswith(NON_MONOTONE_NOTE) or n in worst)]
+    crossing = None
     if material is not None:
-        notes += material.check(TemperatureHistory.isothermal(float(T.min())))
-    notes += [f"{n[0].upper()}{n[1:]}." for n in dict.fromkeys(band_notes)]
+        crossing = extremes_crossing(card, np.arange(T.min(), T.max() + 0.25, 0.5), seed=seed)
+        notes.append(crossing_words(crossing))
     how = {"level": res.level, "reason": res.reason, "xi_85_m": float(res.xi[0]),
-           "notes": notes, "draws": {m: DRAWS[m] for m in modes},
+           "notes": notes, "draws": {m: DRAWS[m] for m in modes}, "crossing": crossing,
            "pore": f"V0 = {REFERENCE_PORE['V0'] * 1e18:g} um^3, a0/b0 = "
                    f"{REFERENCE_PORE['aspect']:.3g}, H0 = {REFERENCE_PORE['H0'] * 1e6:g} um"}
     return pd.DataFrame(rows), how

@@ -137,8 +137,8 @@ class AnnealedMaterial:
     the last state they are held at it (a film cannot be more annealed than its solvent
     allows, and nothing was measured there). With ``monotone`` the states'
     ln μ(T) are first replaced by their weighted fit non-decreasing in X
-    (:func:`plgafit.models.between_states.monotone_states`, weights 1/σ² from ``sd``). Below the Tg of
-    a state its Arrhenius laws, fitted above Tg, are extrapolated (:meth:`check`).
+    (:func:`plgafit.models.between_states.monotone_states`, weights 1/σ² from ``sd``). Below
+    the Tg of a state its Arrhenius laws, fitted above Tg, are extrapolated (:meth:`check`).
     """
 
     kinetics: SolventKinetics
