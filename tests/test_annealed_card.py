@@ -100,6 +100,60 @@ def test_each_state_carries_the_fast_arm_of_its_own_route(card, T_C):
         assert 0.0 < mu["sls_share_at_T_ref"] < 1.0
 
 
+def _relaxation_only(tmp_path, hours: float):
+    """A copy of a state's folder with its relaxation and contact angles only."""
+    import shutil
+
+    folder = tmp_path / f"{hours:g}h_relaxation_only"
+    folder.mkdir()
+    for name in ("stress_relaxation.txt", "contact_angles.csv"):
+        shutil.copy(ANNEALED / f"{hours:g}h_65C" / name, folder / name)
+    return folder
+
+
+def test_a_state_without_sweeps_or_ramps_borrows_the_arm_its_tg_shift_gives(tmp_path):
+    # issue 21 §1: the 1 h state given its relaxation only takes its Tg shift interpolated in
+    # X between the 0.5 h state's (ramps) and the 2 h state's (ramps and sweeps), the dry
+    # tau_s law moved by it, and the dry E_s; against the generator's own tau_s
+    from plgafit.constants import R
+
+    states = [Anneal(0.5, T65, (ANNEALED / "0.5h_65C",)), Anneal(2.0, T65, (ANNEALED / "2h_65C",)),
+              Anneal(1.0, T65, (_relaxation_only(tmp_path, 1.0),))]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", PlgafitWarning)
+        card = characterize([EXAMPLE], annealed=states)[0]
+    s = next(s for s in card["annealed"] if s["hours"] == 1.0)
+    assert "thermal" not in s and "interpolated in X" in s["fits"]["tau_s_from_tg_shift"]["route"]
+    truth = _truth("1h_65C")
+    tau_s = s["viscoelastic"]["tau_s"]
+    Q, T_ref = tau_s["Q"]["value"], tau_s["T_ref"]["value"]
+    # the stated ln stderr at T_ref holds the shift's interpolation (half the neighbours'
+    # 3.8 K difference): 3 of them at each of 3 temperatures
+    se = tau_s["ln_at_T_ref_stderr"]
+    for T_C in (40.0, 50.0, 65.0):
+        T = T_C + ZERO_CELSIUS
+        fitted = math.log(tau_s["at_T_ref"]["value"]) + Q / R * (1 / T - 1 / T_ref)
+        exact = math.log(truth["tau_s0"]) + truth["Q_s"] / (R * T)
+        assert abs(fitted - exact) < 3.0 * se, (T_C, fitted - exact, se)
+    # E_s is the dry film's, and the arm is in mu
+    assert s["viscoelastic"]["E_s"]["value"] == card["viscoelastic"]["E_s"]["value"]
+    assert s["viscoelastic"]["mu"]["from"] == ["E_s", "E_r", "tau_s", "tau_m"]
+    assert abs(_z(s["viscoelastic"]["E_s"], truth["E_s"])) < 3.0
+
+
+def test_a_state_with_nothing_to_borrow_from_keeps_mu_and_says_so(tmp_path):
+    # no state measured a Tg: the arm cannot be placed, and that is warned and recorded
+    states = [Anneal(1.0, T65, (_relaxation_only(tmp_path, 1.0),))]
+    # (the dry card's own warnings are emitted too; one of them must be this one)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", PlgafitWarning)
+        card = characterize([EXAMPLE], annealed=states)[0]
+    assert any("1 h at 65 °C: the SLS arm is left out" in str(w.message) for w in caught)
+    s = card["annealed"][0]
+    assert "tau_s" not in s["viscoelastic"] and "Tg" in s["fits"]["skipped"]["tau_s"]
+    assert "no SLS arm" in s["viscoelastic"]["mu"]["note"]
+
+
 def test_the_cli_builds_the_states_and_refuses_bad_ones(tmp_path, capsys):
     import json
 

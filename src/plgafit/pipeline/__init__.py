@@ -35,6 +35,7 @@ from plgafit.pipeline.sections import (
     shear_viscosity_entry,
     welch_dof,
 )
+from plgafit.pipeline.state_arms import borrow_arms
 from plgafit.pipeline.text_report import card_report
 
 logger = logging.getLogger(__name__)
@@ -178,6 +179,11 @@ def annealed_state(anneal: Anneal, *, kinds: dict[str, str] | None = None,
     CardFitError
         When a fit of the state fails (its message names the state).
     """
+    return _annealed_state(anneal, kinds=kinds, exclude=exclude, dry=dry)[0]
+
+
+def _annealed_state(anneal: Anneal, *, kinds, exclude, dry) -> tuple[dict, dict]:
+    """:func:`annealed_state` and the fits behind it."""
     groups = load_all(anneal.paths, kinds=kinds)
     shared = sorted(str(m.meta.source.path) for ms in groups.values() for m in ms
                     if Path(m.meta.source.path).resolve() in exclude)
@@ -189,7 +195,7 @@ def annealed_state(anneal: Anneal, *, kinds: dict[str, str] | None = None,
         raise UsageError(f"the annealed state {anneal.label()} has no relaxation, DMA or "
                          f"contact-angle files under {', '.join(map(str, anneal.paths))}")
     try:
-        sections, _ = build_sections(wanted, dry=dry)
+        sections, fits = build_sections(wanted, dry=dry)
     except FitError as exc:
         raise CardFitError(f"annealed state {anneal.label()}: {exc}", _inputs(groups)) from None
     state: dict[str, Any] = {"hours": float(anneal.hours),
@@ -203,7 +209,7 @@ def annealed_state(anneal: Anneal, *, kinds: dict[str, str] | None = None,
     if left:
         state.setdefault("fits", {}).setdefault("skipped", {}).update(
             {p: "not a measurement of an annealed state's properties" for p in left})
-    return state
+    return state, fits
 
 
 def characterize(paths: Iterable[str | Path], *, prony_temperature: float | None = None,
@@ -265,10 +271,12 @@ def characterize(paths: Iterable[str | Path], *, prony_temperature: float | None
     # the dry film's fast arm, which a state without sweeps moves by its own Tg shift
     dry = ({"tau_s": fits["dma_frequency_sweep"], "Tg": card["thermal"]["Tg"]}
            if "dma_frequency_sweep" in fits and "Tg" in card.get("thermal", {}) else None)
-    states = [annealed_state(a, kinds=kinds, exclude=own, dry=dry)
-              for a in sorted(annealed, key=lambda a: (a.temperature, a.hours))]
-    if states:
-        card["annealed"] = states
+    built = [_annealed_state(a, kinds=kinds, exclude=own, dry=dry)
+             for a in sorted(annealed, key=lambda a: (a.temperature, a.hours))]
+    if dry is not None:   # a state with neither sweeps nor ramps borrows its arm
+        borrow_arms(card, built, dry)
+    if built:
+        card["annealed"] = [state for state, _ in built]
     validate_card(card)
     return card, fits
 
