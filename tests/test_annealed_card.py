@@ -100,6 +100,28 @@ def test_each_state_carries_the_fast_arm_of_its_own_route(card, T_C):
         assert 0.0 < mu["sls_share_at_T_ref"] < 1.0
 
 
+@pytest.mark.parametrize("T_C", [40.0, 65.0])
+def test_heal_states_each_arm_s_real_share_of_mu(card, T_C):
+    # issue 21 §1: the 2 h state's arm is 44 % of its mu at 40 °C and 4.4 % at 65 °C in the
+    # generator's truth; heal states it for every state, against the truth's own closed form
+    # E_s tau_1/(E_s tau_1 + E_r tau_m), tau_1 = tau_s tau_m/(tau_s + tau_m)
+    from plgafit.healing import PoreGeometry
+    from plgafit.pipeline.prediction import predict
+
+    T = T_C + ZERO_CELSIUS
+    entry = predict(PoreGeometry(2.5e-6, 7e-6, 25e-6), card=card, temperatures=[T]).entries[0]
+    stated = entry["annealing"]["sls_share"]
+    for label, folder in (("0.5 h at 65 °C", "0.5h_65C"), ("2 h at 65 °C", "2h_65C")):
+        t = _truth(folder)
+        tau_s, tau_m = (t[k + "0"] * math.exp(t["Q_" + k[-1]] / (8.314462618 * T))
+                        for k in ("tau_s", "tau_m"))
+        arm = t["E_s"] * tau_s * tau_m / (tau_s + tau_m)
+        exact = arm / (arm + t["E_r"] * tau_m)
+        # the share moves with ln(tau_s/tau_m) by share (1 - share): the states' laws meet the
+        # truth to ~0.1 in ln there (test above), so 0.03 in the share
+        assert stated[label] == pytest.approx(exact, abs=0.03), (label, T_C)
+
+
 def _relaxation_only(tmp_path, hours: float):
     """A copy of a state's folder with its relaxation and contact angles only."""
     import shutil

@@ -308,6 +308,9 @@ def _heal_table(geometry, fractions, out) -> str:
         lines.append(f"  {T}  {times}")
         if "final_depth" in e:   # a solid: healing stops short
             lines.append(f"  {'':7}  {e['notes'][0]}")
+        if e.get("annealing", {}).get("sls_share"):
+            lines.append(f"  {'':7}  SLS arm's share of mu: " + ", ".join(
+                f"{lab} {100 * v:.2g} %" for lab, v in e["annealing"]["sls_share"].items()))
         if e.get("annealing", {}).get("outside_extremes"):
             lines.append(f"  {'':7}  {e['annealing']['notes'][-1]}")
         band = e.get("band")

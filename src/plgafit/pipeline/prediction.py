@@ -314,6 +314,11 @@ def _apply_annealing(entry: dict, mode: str, annealed, law, history, res) -> Non
         "property_model": "monotone fit" if annealed.monotone else "the states as measured",
         "monotone_in_X": not violations, "non_monotone": violations,
         "notes": annealed.check(history)}
+    T_hold = history.temperatures[0] if len(set(history.temperatures)) == 1 else None
+    if T_hold is not None:   # each state's SLS arm's real share of its mu at the hold
+        info["sls_share"] = {lab: float(law.viscosity.arm_share(T_hold))
+                             for lab, law in zip(annealed.labels, annealed.laws, strict=True)
+                             if hasattr(law.viscosity, "arm_share")}
     if violations:
         info["notes"].append(NON_MONOTONE_NOTE + "; ".join(v["words"] for v in violations))
     if mode != "coupled":

@@ -479,10 +479,24 @@ _MODE_LABELS = {"none": "as made (no annealing)", "full": "fully annealed",
                 "coupled": "coupled: annealing during the hold"}
 
 
-def plot_healing_bands(table):
+def plot_healing_bands(table, crossing: dict | None = None):
     """t85 against T (°C) with the 68 % and 95 % bands, one colour per annealing mode
-    (a table of :func:`plgafit.report.healing_table`)."""
+    (a table of :func:`plgafit.report.healing_table`): the paper's Fig. 10 with its
+    uncertainty. ``crossing`` (:func:`plgafit.healing.uncertainty.crossing.extremes_crossing`)
+    marks where the none and full extremes cross, with its 95 % interval, or says in the
+    legend that they do not."""
     fig, ax, _ = _figure(residuals=False)
+    if crossing is not None:
+        if crossing["interval_95_C"] is not None:
+            lo, hi = crossing["interval_95_C"]
+            ax.axvspan(lo, hi, color="0.5", alpha=0.15, lw=0)
+            ax.axvline(crossing["median_C"], color="0.3", ls=":", lw=1,
+                       label=f"extremes cross: {crossing['median_C']:.1f} °C "
+                             f"(95 %: {lo:.1f}-{hi:.1f})")
+        else:
+            a, b = crossing["range_C"]
+            ax.plot([], [], " ", label=f"extremes do not cross {a:g}-{b:g} °C "
+                                       f"({100 * crossing['share']:.2g} % of draws do)")
     for i, (mode, rows) in enumerate(table.groupby("annealing", sort=False)):
         T = rows["T [°C]"].to_numpy()
         color = f"C{i}"

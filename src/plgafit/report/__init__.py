@@ -96,7 +96,8 @@ def build_report(card: dict, card_path: str | Path, *, data_root: str | Path | N
         for title, caption, png in plotting.report_figures(f):
             rep.figures.append((section, title, caption, png))
     if why_not is None:
-        rep.healing["figure"] = plotting.figure_png(plotting.plot_healing_bands(healing))
+        rep.healing["figure"] = plotting.figure_png(plotting.plot_healing_bands(
+            healing, rep.healing.get("crossing")))
     return rep
 
 

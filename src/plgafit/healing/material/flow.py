@@ -21,7 +21,7 @@ from plgafit.constants import ZERO_CELSIUS
 from plgafit.errors import ExtrapolationWarning, HealingError, UsageError
 from plgafit.healing.history import celsius_span
 from plgafit.models.arrhenius import ln_tau, ln_tau_from_prefactor
-from plgafit.models.viscoelastic import ln_shear_viscosity
+from plgafit.models.viscoelastic import ln_shear_viscosity, viscous_weight
 
 __all__ = ["GAMMA_RANGE", "LN_VISCOSITY_MAX", "Q_RANGE", "RATE_RANGE", "ArrheniusViscosity",
            "FlowLaw", "ShearViscosity", "ShiftedViscosity"]
@@ -110,6 +110,15 @@ class ShearViscosity:
         T = _check_T(T)
         ln_s = None if self.tau_s is None else ln_tau(T, *self.tau_s)
         return ln_shear_viscosity(self.E_s, self.E_r, ln_s, ln_tau(T, *self.tau_m))
+
+    def arm_share(self, T) -> np.ndarray:
+        """The SLS arm's share of μ(T), E_s τ_1/(E_s τ_1 + E_r τ_m) (0 without the arm)."""
+        T = _check_T(T)
+        if self.tau_s is None:
+            return np.zeros(T.shape)
+        weight = viscous_weight(self.E_s, self.E_r, ln_tau(T, *self.tau_s),
+                                ln_tau(T, *self.tau_m))
+        return 1.0 - self.E_r / weight
 
     def describe(self) -> str:
         """What this viscosity is, for outputs."""
