@@ -12,7 +12,9 @@ Targets (issue 11 §3): 10,000 draws per temperature well under a second.
 The coupled mode (``--annealing coupled``, the card with data/plga-annealed's three states) is
 timed beside it: there each draw is an integration along X(t), not a rescaling. Its error is
 that of the card's own coupled time against the scalar solver
-:meth:`~plgafit.healing.material.annealing.AnnealedMaterial.time_at` (kinks cut exactly).
+:meth:`~plgafit.healing.material.annealing.AnnealedMaterial.time_at` (kinks cut exactly). Each
+row is given with the law between the states held at ln μ and drawn (``spread``, the default:
+μ^p linear in X, p uniform in [−1, 1]), with the band and the law's share of its variance.
 
 Run: ``python benchmarks/healing_bands.py [--quick]``.
 """
@@ -75,16 +77,21 @@ def _coupled_table(quick: bool) -> str:
         model = CoupledUncertainty.from_card(card)
         material = AnnealedMaterial.from_card(card)
         xi = [7.66e-6]  # the Fig. 9 pore at 85 % (table level)
-        rows = ["| coupled mode, T | draws | wall time, ms | error of the card's own time |",
-                "|---|---|---|---|"]
+        rows = ["| coupled mode, T | law between states | draws | wall time, ms | error of the "
+                "card's own time | 95 % band (s) | law's share of var ln t |",
+                "|---|---|---|---|---|---|---|"]
         for T in (40.0, 65.0):
             h = TemperatureHistory.isothermal(ZERO_CELSIUS + T)
             err = abs(model.times(model.mean[None], xi, h)[0, 0] / material.time_at(h, xi)[0]
                       - 1.0)
             for n in (1_000,) if quick else (1_000, 10_000):
-                s, _ = best_of(lambda n=n, h=h: coupled_time_bands(card, xi, h, n=n, seed=1),
-                             repeat=2 if quick else 3)
-                rows.append(f"| {T:.0f} °C | {n:,} | {1e3 * s:.0f} | {err:.1e} |")
+                for law in ("ln_mu", "spread"):
+                    s, b = best_of(lambda n=n, h=h, law=law: coupled_time_bands(
+                        card, xi, h, n=n, seed=1, between=law), repeat=2 if quick else 3)
+                    share = b["interpolation"]["share_of_variance"]
+                    rows.append(f"| {T:.0f} °C | {law} | {n:,} | {1e3 * s:.0f} | {err:.1e} | "
+                                f"{b['low_s']['95'][0]:.4g}-{b['high_s']['95'][0]:.4g} | "
+                                f"{'-' if share is None else format(share[0], '.2f')} |")
     return "\n".join(rows)
 
 

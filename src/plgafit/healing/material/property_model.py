@@ -107,10 +107,12 @@ def outside_extremes(coupled, none, full, violations: list[dict]) -> str | None:
     why = ("μ is not monotone in the solvent lost: " + "; ".join(v["words"] for v in violations)
            if violations else "γ/μ is not monotone in X between the states (within their "
            "stated errors)")
+    passes = ("more viscous than its last" if side == "longer" else
+              "more fluid than its first")
     return (f"the coupled time {coupled[k]:.4g} s is {side} than both extremes (none "
             f"{none[k]:.4g} s, full {full[k]:.4g} s): {why}, so the film passes through states "
-            "slower (or faster) than its last; the extremes bound the coupled time only for "
-            "states monotone in X (PHYSICS.md §4)")
+            f"{passes}; the extremes bound the coupled time only for states monotone in X "
+            "(PHYSICS.md §4)")
 
 
 def gap_to_measure(material, history, t_end: float) -> dict | None:

@@ -169,7 +169,9 @@ def design_process(card: dict, population: PorePopulation, *, temperatures, seal
         The longest hold acceptable, s (None: no limit; ``lowest`` is then the lowest grid
         temperature at which the draws get there at all).
     draws
-        Monte Carlo draws of the material (and resamples of the pores).
+        Monte Carlo draws of the material (and resamples of the pores); in the coupled mode
+        each also draws the law between the measured states (μ^p linear in X, p uniform in
+        [−1, 1]), as the coupled bands do.
     nonlinear, client
         Run the nonlinear level for the pores no cheaper level covers, on the Dask cluster of
         ``client`` when given (:func:`plgafit.healing.process.population.reduced_times`).
@@ -225,6 +227,9 @@ def design_process(card: dict, population: PorePopulation, *, temperatures, seal
     if kind == "rescale":
         params = params[model.physical(params)]
     n = params.shape[0]            # draws with a non-physical γ or modulus are left out
+    # coupled: the law between the measured states drawn with the parameters, as in the
+    # bands (μ^p linear in X, p uniform in [−1, 1]; PHYSICS.md §4)
+    exponent = rng.uniform(-1.0, 1.0, n) if kind == "coupled" else None
     xi_seal, cum = xi_seal[:n], cum[:n]
     grid = np.geomspace(xi_sorted[0], xi_sorted[-1] * (1 + 1e-9), _XI_POINTS) \
         if xi_sorted[-1] > xi_sorted[0] else np.array([xi_sorted[0]])
@@ -239,7 +244,7 @@ def design_process(card: dict, population: PorePopulation, *, temperatures, seal
                 t_seal[:, j] = xi_seal * scale
             else:
                 hold = TemperatureHistory.isothermal(temp)
-                t_grid[:, j] = model.times(params, grid, hold)
+                t_grid[:, j] = model.times(params, grid, hold, exponent)
                 t_seal[:, j] = _interp_rows(xi_seal, grid, t_grid[:, j])
     time_s = _upper_quantile(t_seal, confidence)
     median_s = np.median(t_seal, axis=0)
