@@ -51,6 +51,10 @@ def ln_mu_between(ln_lo, ln_hi, w, p=0.0):
         ln μ = ln_lo + ln(1 + w (e^(p Δ) − 1))/p with Δ = ln_hi − ln_lo, evaluated as a
         log-sum-exp so that no Δ overflows; ln_lo + w Δ where |p| < 1e-8.
     """
+    p = np.asarray(p, dtype=float)
+    if np.all(np.abs(p) < _P_SMALL):    # ln mu linear throughout: no log-sum-exp to form
+        return np.asarray(ln_lo + (np.asarray(ln_hi) - ln_lo) * np.asarray(w), dtype=float) \
+            + np.zeros(p.shape)
     ln_lo, ln_hi, w, p = np.broadcast_arrays(*(np.asarray(x, dtype=float)
                                                for x in (ln_lo, ln_hi, w, p)))
     delta = ln_hi - ln_lo
