@@ -138,6 +138,7 @@ def test_deep_pore_departs_from_the_small_slope_theory(fig5a):
     assert run.volume_drift < 2e-4
 
 
+@pytest.mark.slow  # a nonlinear run up to the zipping tip (2 s of the fast tier)
 def test_a_narrow_pore_is_refused_and_a_zipping_tip_stops_with_a_clear_error(monkeypatch):
     with pytest.raises(UsageError, match="zip shut"):
         film.simulate(0.1, 1.0, 2.0)        # a0/b0 = 0.1: below the level's range

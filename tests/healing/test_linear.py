@@ -396,6 +396,7 @@ def _plga_50C(E_inf=0.0):
 GAMMA, A0, H0 = 31e-3, 2.5e-6, 16e-6
 
 
+@pytest.mark.slow  # a stiff ODE integration of every mode against the closed form
 def test_mode_amplitude_matches_direct_ode_integration():
     # The partial-fraction solution against Radau on the arm-stress ODEs (docstring):
     # q_i' = G_i u' − q_i/τ_i, (G0 + c) u' = Σ q_i/τ_i, u(0+) = c/(G0 + c), q_i(0+) = G_i u(0+),
@@ -516,6 +517,7 @@ def test_dry_plga_at_50C_viscoelastic_versus_viscous():
                                atol=1e-12)
 
 
+@pytest.mark.slow  # a bisection over E_inf, each step a healing curve (2 s of the fast tier)
 def test_largest_E_inf_that_leaves_t85_within_a_tenth_of_a_percent():
     # Dry PLGA, 50 °C, a0 = 2.5 µm, H0 = 16 µm (b0 = 7 µm does not enter linear theory).
     # Reported value: E_inf = 11.44 Pa (G∞ = 3.81 Pa) with the incompressible default; the

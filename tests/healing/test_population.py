@@ -177,6 +177,7 @@ def test_measured_pores_are_read_with_units_counts_and_a_line_for_every_error(tm
         PorePopulation.read(p, radius=100e-6)   # particles: no warning for a0 ≪ R
 
 
+@pytest.mark.slow  # thin-film runs of several geometries (2 s of the fast tier)
 def test_thin_films_take_the_thin_film_level_once_per_distinct_geometry():
     from plgafit.healing.process.population import THIN_RUNS_MAX
 
