@@ -35,6 +35,8 @@ _NPHI = 6
 _PHI = (np.arange(_NPHI) + 0.5) * (np.pi / _NPHI)  # midpoints on (0, π); integrands are even
 _S_PHI = 1.0 - np.cos(_PHI)
 _K2_SPLIT = 0.05
+#: The midpoint rule's weight times s^n at each φ, n = 0..3: (φ, n)
+_S_POWERS = (2.0 * np.pi / _NPHI) * _S_PHI[:, None] ** np.arange(4)[None, :]
 
 
 def _j_integrals(d2: np.ndarray, b: np.ndarray, P: np.ndarray) -> dict:
@@ -70,12 +72,11 @@ def _j_integrals(d2: np.ndarray, b: np.ndarray, P: np.ndarray) -> dict:
         ir1 = 1.0 / np.sqrt(r2)
         ir3 = ir1 / r2
         ir5 = ir3 / r2
-        w = 2.0 * np.pi / _NPHI
-        s1, s2, s3 = _S_PHI, _S_PHI**2, _S_PHI**3
-        for key, val in (((1, 0), ir1), ((1, 1), ir1 * s1), ((3, 0), ir3),
-                         ((3, 1), ir3 * s1), ((3, 2), ir3 * s2), ((5, 0), ir5),
-                         ((5, 1), ir5 * s1), ((5, 2), ir5 * s2), ((5, 3), ir5 * s3)):
-            out[key][far] = w * val.sum(axis=1)
+        # the midpoint sums of r^-m s^n, n = 0..3, as one product with the weighted powers
+        # (einsum's own loop: single-threaded, where BLAS would spin threads on 6-point sums)
+        sums = np.einsum("mpk,kn->mpn", np.stack([ir1, ir3, ir5]), _S_POWERS)
+        for key in out:
+            out[key][far] = sums[key[0] // 2, :, key[1]]
     return out
 
 

@@ -40,7 +40,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.interpolate import BSpline, make_interp_spline
-from scipy.sparse import csr_matrix
 
 from plgafit.errors import HealingError
 from plgafit.healing.levels._ring import ring_kernels
@@ -241,17 +240,22 @@ def _piece_operator(x0, s0, piece, fields, signs, single_layer_field: int | None
                 kb = np.stack([(B.T @ k[j].T).T for j in range(2)])
                 out_f[fi][:] += kb @ fields[fi].c
         else:
+            # each point adds to its own target's row: a dense (targets, points) scatter of
+            # the kernel, then one product with the points' basis rows
             if contrib_sl is not None:
-                np.add.at(out_sl, (slice(None), rows), contrib_sl.reshape(2, -1))
+                for j in range(2):
+                    out_sl[j] += np.bincount(rows, contrib_sl[j].ravel(), minlength=P)
             for a in range(2):
                 for b_ in range(2):
-                    np.add.at(out_t0[a, b_], rows, contrib_t0[a, b_].ravel())
-            S = csr_matrix((np.ones(rows.size), (rows, np.arange(rows.size))),
-                           shape=(P, rows.size))
+                    out_t0[a, b_] += np.bincount(rows, contrib_t0[a, b_].ravel(), minlength=P)
+            # the rows come sorted by target (np.nonzero), so each target's points are one
+            # run: summed by reduceat, with no (targets, points) matrix
+            starts = np.flatnonzero(np.r_[True, rows[1:] != rows[:-1]])
             for fi, k in enumerate(blocks):
+                Bc = B @ fields[fi].c                           # (points, node fields)
                 for j in range(2):
-                    kb = (S.multiply(k[j].ravel()[None, :]).tocsr() @ B).toarray()
-                    out_f[fi][j] += kb @ fields[fi].c
+                    out_f[fi][j][rows[starts]] += np.add.reduceat(k[j].ravel()[:, None] * Bc,
+                                                                  starts, axis=0)
 
     # far rule on every element, masked where the pair is near
     tq = (ta[:, None] + (tb - ta)[:, None] * _GX[None, :]).ravel()
