@@ -103,6 +103,7 @@ def test_read_only_folder_is_named(card, tmp_path, capsys):
         ro.chmod(0o700)
 
 
+@pytest.mark.slow  # two whole card runs (2-4 s of the fast tier)
 def test_rerun_with_outputs_inside_the_input_folder_skips_them(data, capsys):
     argv = ["card", str(data), "-o", str(data / "card.json")]
     with warnings.catch_warnings():

@@ -40,6 +40,7 @@ def card(tmp_path, data):
     return path
 
 
+@pytest.mark.slow  # a whole report with its tables (2-4 s of the fast tier)
 def test_O6_report_tables_into_the_cards_data_folder_keep_the_raw_files(card, data, tmp_path,
                                                                          capsys):
     # the tables folder was the card's data folder: contact_angles.csv (raw drops) was replaced

@@ -370,6 +370,7 @@ def test_parameters_are_frozen_and_serializable():
     assert float(f"{TRUTH.gamma * 1e3:.3g}") == 31.3
 
 
+@pytest.mark.slow  # a million-row file written and read (2-4 s of the fast tier)
 def test_sub_millisecond_sampling_prints_times_that_load_back(tmp_path):
     """0.5 ms sampling past 100 s: TRIOS text's 6 digits printed 100.001 twice and the loader
     refused the file (issue 8 §3). The time column gets the digits its sampling needs."""

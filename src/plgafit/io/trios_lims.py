@@ -19,7 +19,7 @@ import itertools
 import re
 
 from plgafit.io._blocks import Block
-from plgafit.io._text import TextFile
+from plgafit.io._text import TextFile, bracket_lines
 from plgafit.io.detect import geometry_from
 from plgafit.io.parsed import ParsedFile, RawStep
 
@@ -35,7 +35,7 @@ def sniff(text: TextFile) -> bool:
 
 def read(text: TextFile) -> ParsedFile:
     """Split a LIMS export into its steps and header sections."""
-    starts = [m.start() for m in _STEP.finditer(text.data)]
+    starts = bracket_lines(text.data, _STEP)
     header_end = starts[0] if starts else len(text.data)
     sections: dict[str, dict[str, str]] = {}
     section = ""

@@ -19,7 +19,7 @@ import itertools
 import re
 
 from plgafit.io._blocks import Block
-from plgafit.io._text import TextFile
+from plgafit.io._text import TextFile, bracket_lines
 from plgafit.io.detect import geometry_from
 from plgafit.io.parsed import ParsedFile, RawStep
 
@@ -42,7 +42,7 @@ def read(text: TextFile) -> ParsedFile:
     """Split a TRIOS text or CSV export into steps; read the header key-values."""
     first = text.data[: text.data.find(b"\n", 0, 1 << 16)]
     delim = "\t" if b"\t" in first else ","
-    starts = [m.start() for m in _STEP.finditer(text.data)]
+    starts = bracket_lines(text.data, _STEP)
     header: dict[str, str] = {}
     section = ""
     for _, _, line in text.iter_lines(0, starts[0]):
