@@ -307,13 +307,15 @@ def _solid_prediction(card: dict, geometry: PoreGeometry, runs, fractions, *, ba
 def _apply_annealing(entry: dict, mode: str, annealed, law, history, res) -> None:
     """Record the mode; for ``coupled``, replace the times and the curve by the coupled
     prediction (the same reduced times, reached along X(t))."""
-    violations = non_monotone(annealed, history_temperatures(history))
+    found = non_monotone(annealed, history_temperatures(history))
+    violations = found or []
     info = entry["annealing"] = {
         "mode": mode, "states": list(annealed.labels), "solvent_state_X": list(annealed.X),
         "between": annealed.between,
         "property_model": "monotone fit" if annealed.monotone else "the states as measured",
-        "monotone_in_X": not violations, "non_monotone": violations,
-        "notes": annealed.check(history)}
+        # None: a state without stated uncertainties, so monotonicity cannot be judged
+        "monotone_in_X": None if found is None else not violations,
+        "non_monotone": violations, "notes": annealed.check(history)}
     T_hold = history.temperatures[0] if len(set(history.temperatures)) == 1 else None
     if T_hold is not None:   # each state's SLS arm's real share of its mu at the hold
         info["sls_share"] = {lab: float(law.viscosity.arm_share(T_hold))

@@ -47,11 +47,12 @@ def non_monotone(material, T) -> list[dict]:
 
     Returns
     -------
-    list of dict
+    list of dict or None
         Per violating pair, at its worst temperature: ``lower``/``higher`` (the labels of the
         state of lower and of higher X), ``temperature_C``, ``ratio`` (μ_lower/μ_higher), ``z``
         (ln of the ratio over the combined stderr) and ``words``. Empty when the states are
-        monotone within their errors, or state no uncertainties (nothing to test against).
+        monotone within their errors; None when a state states no uncertainties (nothing to
+        test against).
     """
     T = np.atleast_1d(np.asarray(T, dtype=float))
     as_measured = material.with_law(monotone=False)
@@ -59,7 +60,7 @@ def non_monotone(material, T) -> list[dict]:
     try:
         sd = material.sd(T)
     except CardError:
-        return []
+        return None
     out = []
     K = ln_mu.shape[0]
     for i in range(K):

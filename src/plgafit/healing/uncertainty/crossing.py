@@ -27,7 +27,7 @@ def extremes_crossing(card: dict, T, *, n: int = 10_000, seed: int | None = 0) -
     Parameters
     ----------
     card
-        A card with annealed states; ``full`` is its state of the longest anneal.
+        A card with annealed states; ``full`` is its state of the highest solvent state X.
     T : array_like
         Temperatures (K) searched, in increasing order (a grid; the crossing is interpolated
         linearly in T between its points, which for laws smooth over 1 K is exact to far
@@ -49,7 +49,11 @@ def extremes_crossing(card: dict, T, *, n: int = 10_000, seed: int | None = 0) -
     states = view.states()
     if not states:
         raise UsageError("the card holds no annealed states (plgafit card --annealed)")
-    last = max(states, key=lambda s: (s.hours, s.temperature))
+    from plgafit.healing.material.annealing import AnnealedMaterial
+
+    # the full mode's state: the highest solvent state X, as annealing_mode orders them
+    last_label = AnnealedMaterial.from_card(card).labels[-1]
+    last = next(s for s in states if s.label == last_label)
     a, b = material_uncertainty(view), material_uncertainty(last.card)
     rng = np.random.default_rng(seed)
     da, db = a.draws(n, rng), b.draws(n, rng)
