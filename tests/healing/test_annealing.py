@@ -18,6 +18,7 @@ from plgafit.errors import CardError, ExtrapolationWarning, UsageError
 from plgafit.healing import TemperatureHistory
 from plgafit.healing.material.annealing import SolventKinetics
 from tests.conftest import EXAMPLE
+from tests.healing.conftest import xi85
 
 R = 8.314462618
 
@@ -101,26 +102,6 @@ def test_outside_the_fitted_holds_warns_and_bad_values_are_refused(kinetics):
 ANNEALED = EXAMPLE.parent / "plga-annealed"
 
 
-@pytest.fixture(scope="module")
-def annealed_card(annealed_example):
-    return annealed_example.card()
-
-
-@pytest.fixture(scope="module")
-def material(annealed_card):
-    from plgafit.healing.material.annealing import AnnealedMaterial
-
-    return AnnealedMaterial.from_card(annealed_card)
-
-
-def _xi85(a0):
-    from plgafit.healing import FlowLaw, PoreGeometry, heal
-
-    pore = PoreGeometry(a0, a0 * 7 / 2.5, 25e-6 * a0 / 2.5e-6)  # the Fig. 9 shape, scaled
-    return heal(pore, FlowLaw(gamma_over_eta=1.0), TemperatureHistory.isothermal(300.0),
-                level="table").xi[0]
-
-
 def test_the_property_model_is_each_state_at_its_X_and_linear_between(material):
     T = ZERO_CELSIUS + np.array([40.0, 52.0, 65.0])
     for X, law in zip(material.X, material.laws, strict=True):
@@ -141,7 +122,7 @@ def test_the_coupled_time_solves_the_integral_it_states(material):
 
     T = ZERO_CELSIUS + 55.0
     A = float(material.kinetics.rate(T))
-    xi = _xi85(2.5e-6)
+    xi = xi85(2.5e-6)
 
     # the kinks of the integrand: where X(t) = 1 − e^(−A t) (a hold, Eq. 14) passes a state
     kinks = [-math.log1p(-X) / A for X in material.X[1:]]
@@ -164,7 +145,7 @@ def test_coupled_times_lie_between_the_extremes_and_move_with_temperature(materi
     # PHYSICS.md §4: solvent escape (55 kJ/mol) is less activated than flow, so at low T the
     # film anneals long before it heals (the coupled time is the annealed one), and the higher
     # T, the more of the healing happens before the solvent has gone.
-    xi = _xi85(2.5e-6)
+    xi = xi85(2.5e-6)
     position = []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ExtrapolationWarning)
@@ -187,7 +168,7 @@ def test_a_pore_that_heals_before_the_solvent_leaves_keeps_the_unannealed_time(m
     # half a second, when X ≈ 5e-4, and keeps the unannealed time: ln t moves by
     # X/X_1 × ln(μ_1/μ_0) ≈ 6e-4 × 2.6, so 0.5 % is the bound.
     T = ZERO_CELSIUS + 65.0
-    xi = _xi85(2.5e-9)
+    xi = xi85(2.5e-9)
     t_none = xi / float(material.law("none").rate(T))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ExtrapolationWarning)
@@ -275,7 +256,7 @@ def test_the_coupled_time_along_a_ramp_solves_the_integral_it_states(material):
         warnings.simplefilter("ignore", ExtrapolationWarning)
         # quad says when rounding keeps it from its 1e-11: still a thousand times below 1e-8
         warnings.simplefilter("ignore", IntegrationWarning)
-        for xi in (3e-8, _xi85(2.5e-6)):
+        for xi in (3e-8, xi85(2.5e-6)):
             t = material.time_at(h, xi)[0]
             ref = brentq(lambda s, xi=xi: quad(rate, 0.0, s, epsabs=0.0, epsrel=1e-11,
                                                limit=400)[0] - xi, 0.9 * t, 1.1 * t,
@@ -323,7 +304,7 @@ def test_coupled_times_of_any_draw_are_the_scalar_coupled_solution(annealed_card
 
     model = CoupledUncertainty.from_card(annealed_card)
     rows = np.vstack([model.mean, model.draws(6, np.random.default_rng(3))])
-    xi = np.array([1e-8, 1e-7, _xi85(2.5e-6)])
+    xi = np.array([1e-8, 1e-7, xi85(2.5e-6)])
     histories = [TemperatureHistory.isothermal(ZERO_CELSIUS + T) for T in (40.0, 50.0, 65.0)]
     histories.append(TemperatureHistory.ramp(ZERO_CELSIUS + 20.0, 0.01, ZERO_CELSIUS + 70.0))
     worst = 0.0
@@ -365,7 +346,7 @@ def test_coupled_monte_carlo_and_linear_bands_agree_for_small_normal_inputs(anne
     r["at_T_ref"].pop("dof", None)
     r["Q"]["stderr"] *= 0.05
     r["ln_at_T_ref_stderr"] *= 0.05
-    xi = [_xi85(2.5e-6)]
+    xi = [xi85(2.5e-6)]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ExtrapolationWarning)
         for T in (45.0, 60.0):
@@ -384,7 +365,7 @@ def test_coupled_monte_carlo_and_linear_bands_agree_for_small_normal_inputs(anne
 def test_coupled_bands_of_the_shipped_card_bracket_the_coupled_time(material, annealed_card):
     from plgafit.healing.uncertainty.bands import coupled_time_bands
 
-    xi = [_xi85(2.5e-6)]
+    xi = [xi85(2.5e-6)]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ExtrapolationWarning)
         for T in (40.0, 65.0):

@@ -18,33 +18,11 @@ import pytest
 
 from plgafit.constants import ZERO_CELSIUS
 from plgafit.errors import ExtrapolationWarning
-from plgafit.healing import PoreGeometry, TemperatureHistory
+from plgafit.healing import TemperatureHistory
 from plgafit.models.between_states import ln_mu_between, monotone_states
+from tests.healing.conftest import fig9_pore, xi85
 
 T65 = ZERO_CELSIUS + 65.0
-
-
-@pytest.fixture(scope="module")
-def card(annealed_example):
-    return annealed_example.card()
-
-
-@pytest.fixture(scope="module")
-def material(card):
-    from plgafit.healing.material.annealing import AnnealedMaterial
-
-    return AnnealedMaterial.from_card(card)
-
-
-def _pore(a0=2.5e-6) -> PoreGeometry:
-    return PoreGeometry(a0, a0 * 7 / 2.5, 25e-6 * a0 / 2.5e-6)  # the Fig. 9 shape, scaled
-
-
-def _xi85(a0=2.5e-6) -> float:
-    from plgafit.healing import FlowLaw, heal
-
-    return heal(_pore(a0), FlowLaw(gamma_over_eta=1.0), TemperatureHistory.isothermal(300.0),
-                level="table").xi[0]
 
 
 @pytest.mark.parametrize("p", [1.0, -1.0, 0.0, 0.37, 1e-10])
@@ -110,7 +88,7 @@ def _coupled_by_quadrature(material, T, xi, p):
 
 @pytest.mark.parametrize("between,p", [("mu", 1.0), ("inverse_mu", -1.0)])
 def test_the_coupled_time_of_each_law_solves_its_integral(material, between, p):
-    xi = _xi85()
+    xi = xi85()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ExtrapolationWarning)
         t = material.with_law(between).time_at(TemperatureHistory.isothermal(T65), xi)[0]
@@ -119,22 +97,24 @@ def test_the_coupled_time_of_each_law_solves_its_integral(material, between, p):
     assert t == pytest.approx(_coupled_by_quadrature(material, T65, xi, p), rel=1e-8)
 
 
-def test_the_65_C_band_holds_the_interpolation_spread_and_says_which_anneal_closes_it(card):
+def test_the_65_C_band_holds_the_interpolation_spread_and_says_which_anneal_closes_it(
+        annealed_card):
     # issue 21's acceptance: the coupled band at 65 °C includes the law between the states
     from plgafit.pipeline.prediction import predict
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ExtrapolationWarning)
-        spread = predict(_pore(), card=card, temperatures=[T65], bands=[95.0]).entries[0]
-        fixed = predict(_pore(), card=card, temperatures=[T65], bands=[95.0],
+        spread = predict(fig9_pore(), card=annealed_card, temperatures=[T65],
+                         bands=[95.0]).entries[0]
+        fixed = predict(fig9_pore(), card=annealed_card, temperatures=[T65], bands=[95.0],
                         between="ln_mu").entries[0]
     band, laws = spread["band"], spread["band"]["interpolation"]["times_s"]
     lo, hi = band["low_s"]["95"][0], band["high_s"]["95"][0]
     # the three laws' own times at the card's values, each an independent quadrature above
-    xi = _xi85()
+    xi = xi85()
     from plgafit.healing.material.annealing import AnnealedMaterial
 
-    m = AnnealedMaterial.from_card(card)
+    m = AnnealedMaterial.from_card(annealed_card)
     for name, p in (("mu", 1.0), ("inverse_mu", -1.0)):
         # the bands' integrator: pieces of ratio 1.25 shared by the draws, each state's kink
         # inside one (measured in test_annealing.py at under 1e-3; here 5e-5)
@@ -164,24 +144,25 @@ def _slow_middle(card: dict, factor: float) -> dict:
     return out
 
 
-def test_a_non_monotone_card_heals_outside_the_extremes_and_says_why(card):
+def test_a_non_monotone_card_heals_outside_the_extremes_and_says_why(annealed_card):
     # issue 21's acceptance: a state slower than the last makes the coupled time longer than
     # both extremes; the output names the states and why
     from plgafit.healing.material.annealing import AnnealedMaterial
     from plgafit.pipeline.prediction import predict
 
-    slow = _slow_middle(card, 30.0)
+    slow = _slow_middle(annealed_card, 30.0)
     a0, T = 10e-6, ZERO_CELSIUS + 60.0
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ExtrapolationWarning)
-        entry = predict(_pore(a0), card=slow, temperatures=[T]).entries[0]
-        monotone = predict(_pore(a0), card=slow, temperatures=[T], monotone=True).entries[0]
+        entry = predict(fig9_pore(a0), card=slow, temperatures=[T]).entries[0]
+        monotone = predict(fig9_pore(a0), card=slow, temperatures=[T],
+                           monotone=True).entries[0]
     info = entry["annealing"]
     t = entry["healing"][0]["t_s"]
     none, full = info["extremes_s"]["none"][0], info["extremes_s"]["full"][0]
     # the coupled time against the quadrature of the same states, independently
     m = AnnealedMaterial.from_card(slow)
-    assert t == pytest.approx(_coupled_by_quadrature(m, T, _xi85(a0), 0.0), rel=1e-6)
+    assert t == pytest.approx(_coupled_by_quadrature(m, T, xi85(a0), 0.0), rel=1e-6)
     assert t > max(none, full) and info["outside_extremes"]
     assert not info["monotone_in_X"]
     why = info["notes"][-1]
@@ -208,7 +189,7 @@ def test_the_shipped_states_are_non_monotone_beyond_their_errors(material):
     assert v["ratio"] > 2.0 and v["z"] > 2.0
 
 
-def test_the_extremes_crossing_is_where_their_rates_meet(card):
+def test_the_extremes_crossing_is_where_their_rates_meet(annealed_card):
     # a 2 h state 20x faster in tau_m crosses the unannealed film inside 10-65 °C; the card's
     # own crossing against brentq on the two cards' flow laws (FlowLaw, not the draws' code),
     # and the draws' 95 % interval holds it
@@ -217,7 +198,7 @@ def test_the_extremes_crossing_is_where_their_rates_meet(card):
     from plgafit.healing import FlowLaw
     from plgafit.healing.uncertainty.crossing import crossing_words, extremes_crossing
 
-    fast = copy.deepcopy(card)
+    fast = copy.deepcopy(annealed_card)
     g = next(s for s in fast["annealed"] if s["hours"] == 2.0)["viscoelastic"]["tau_m"]
     g["at_T_ref"]["value"] /= 20.0
     g["prefactor"]["value"] /= 20.0
@@ -237,6 +218,6 @@ def test_the_extremes_crossing_is_where_their_rates_meet(card):
     assert lo < c["card_C"] < hi and c["share"] > 0.5
     assert "cross at" in crossing_words(c)
     # the shipped card's extremes do not cross (PHYSICS.md §4): under 5 % of draws do
-    shipped = extremes_crossing(card, T, n=4000)
+    shipped = extremes_crossing(annealed_card, T, n=4000)
     assert shipped["card_C"] is None and shipped["share"] < 0.05
     assert "do not cross" in crossing_words(shipped)

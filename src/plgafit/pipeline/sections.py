@@ -76,7 +76,9 @@ def build_sections(groups: dict[str, list], *, tga_window: float | None = 3600.0
     if general and relaxation is not None:
         _relaxation_on_master_curve(groups["stress_relaxation"], card, visco, fits)
     if not general and dry is not None and arm is not None and "tau_s" not in visco:
-        _fast_arm_from_tg(card, visco, fits, dry, arm)
+        from plgafit.pipeline.state_arms import arm_from_tg
+
+        arm_from_tg(card, visco, fits, dry, arm)
     if relaxation is not None and not general:
         rel, E_m, E_m_dof = relaxation
         sls = None
@@ -130,16 +132,11 @@ def _relaxation_on_master_curve(measurements: list, card: dict, visco: dict,
             warnings.warn(f"master curve: {test['reason']}", PlgafitWarning, stacklevel=3)
 
 
-def _fast_arm_from_tg(card: dict, visco: dict, fits: dict, dry: dict, arm: _Arm) -> None:
-    """τ_s (and η_s) of an annealed state measured by ramps but not by sweeps: the dry law
-    moved by the state's Tg shift (:func:`plgafit.fitting.tg_shift.state_law`)."""
-    from plgafit.fitting.tg_shift import state_law
-
-    law = state_law(dry["tau_s"], dry["Tg"], card.get("thermal", {}).get("Tg", {}))
-    if law is not None:
-        fits["tau_s_from_tg_shift"] = law
-        visco["tau_s"] = _group_from_fit(law, "s")
-        visco["eta_s"] = _group_from_fit(law, "Pa s", factor=(arm.E_s, arm.E_s_dof))
+def relaxation_modulus(rel) -> tuple[Any, int]:
+    """E_r = E_m of a stress-relaxation fit as an :mod:`uncertainties` variable, and its dof
+    (one less than the temperatures)."""
+    return (_uvalue(rel.values["E_m"], rel.stderr.get("E_m")),
+            rel.statistics["n_temperatures"] - 1)
 
 
 def _skip(card: dict, what: str, reason) -> None:
@@ -156,8 +153,7 @@ def _relaxation(groups: dict, visco: dict, fits: dict):
     rel = fit_relaxation(groups["stress_relaxation"])
     fits["stress_relaxation"] = rel
     visco["tau_m"] = _group_from_fit(rel, "s")
-    E_m, E_m_dof = _uvalue(rel.values["E_m"], rel.stderr.get("E_m")), \
-        rel.statistics["n_temperatures"] - 1
+    E_m, E_m_dof = relaxation_modulus(rel)
     visco["E_r"] = quantity(E_m.n, "Pa", rel.stderr.get("E_m"), E_m_dof)
     visco["eta_m"] = _group_from_fit(rel, "Pa s", factor=(E_m, E_m_dof))
     return rel, E_m, E_m_dof

@@ -1,9 +1,10 @@
-"""The SLS arm of an annealed state measured by neither frequency sweeps nor DMA ramps.
+"""The SLS arm of an annealed state that has no frequency sweeps of its own.
 
-A state measured by its own sweeps fits its τ_s law; one measured by ramps moves the dry law by
-its own Tg shift (:mod:`plgafit.fitting.tg_shift`). A state with only stress relaxation has
-neither, and its μ = E_r τ_m/3 would leave out an arm that carries up to half of an annealed
-state's viscosity (PHYSICS.md §4). It borrows one (issue 21 §1):
+A state measured by its own sweeps fits its τ_s law (:mod:`plgafit.pipeline.sections`). One
+measured by ramps moves the dry law by its own Tg shift (:func:`arm_from_tg`,
+:mod:`plgafit.fitting.tg_shift`). A state with only stress relaxation has neither, and its
+μ = E_r τ_m/3 would leave out an arm that carries up to half of an annealed state's viscosity
+(PHYSICS.md §4). It borrows one (:func:`borrow_arms`; issue 21 §1):
 
 * Tg shift: interpolated linearly in the solvent state X between the states whose ramps
   measured one (the dry film at X = 0 with none), X_k from the card's own Eq. 14 kinetics;
@@ -25,13 +26,35 @@ from __future__ import annotations
 import math
 import warnings
 
+from plgafit.constants import ZERO_CELSIUS
 from plgafit.errors import CardError, ExtrapolationWarning, PlgafitWarning
 
-__all__ = ["borrow_arms"]
+__all__ = ["arm_from_tg", "borrow_arms", "moved_arm"]
 
 #: The marker of Tg that moves the law, and the one whose shift gives its spread
 #: (:data:`plgafit.fitting.tg_shift.MARKERS`).
 _LOSS, _TAN = "loss_modulus_peak", "tan_delta_peak"
+
+
+def arm_from_tg(card: dict, visco: dict, fits: dict, dry: dict, arm) -> None:
+    """τ_s (and η_s) of an annealed state measured by ramps but not by sweeps: the dry law
+    moved by the state's own Tg shift (:func:`plgafit.fitting.tg_shift.state_law`), with the
+    state's E_s (``arm``, :class:`plgafit.pipeline.sections._Arm`)."""
+    from plgafit.fitting.tg_shift import state_law
+
+    law = state_law(dry["tau_s"], dry["Tg"], card.get("thermal", {}).get("Tg", {}))
+    if law is not None:
+        moved_arm(visco, fits, law, arm.E_s, arm.E_s_dof)
+
+
+def moved_arm(visco: dict, fits: dict, law, E_s, E_s_dof) -> None:
+    """An annealed state's τ_s group from the dry law moved by a Tg shift (``law``), and η_s =
+    E_s τ_s with the state's E_s (an :mod:`uncertainties` variable and its dof)."""
+    from plgafit.pipeline.sections import _group_from_fit
+
+    fits["tau_s_from_tg_shift"] = law
+    visco["tau_s"] = _group_from_fit(law, "s")
+    visco["eta_s"] = _group_from_fit(law, "Pa s", factor=(E_s, E_s_dof))
 
 
 def borrow_arms(card: dict, built: list[tuple[dict, dict]], dry: dict) -> None:
@@ -57,23 +80,26 @@ def borrow_arms(card: dict, built: list[tuple[dict, dict]], dry: dict) -> None:
         kinetics = SolventKinetics.from_card(card)
     except CardError:
         kinetics = None
-    for state, fits in need:
-        label = f"{state['hours']:g} h at {state['temperature']['value'] - 273.15:g} °C"
-        if kinetics is None or not measured or "E_s" not in card.get("viscoelastic", {}):
-            why = ("the SLS arm is left out: no state has a Tg of its own to interpolate its "
-                   "shift from" if measured == [] else "the SLS arm is left out: the card has "
-                   "no solvent kinetics (or no E_s) to place the state among those measured")
+    if kinetics is None or not measured or "E_s" not in card.get("viscoelastic", {}):
+        why = ("the SLS arm is left out: no state has a Tg of its own to interpolate its "
+               "shift from" if not measured else "the SLS arm is left out: the card has no "
+               "solvent kinetics (or no E_s) to place the state among those measured")
+        for state, _ in need:
+            label = f"{state['hours']:g} h at {state['temperature']['value'] - ZERO_CELSIUS:g} °C"
             state.setdefault("fits", {}).setdefault("skipped", {})["tau_s"] = why
             warnings.warn(f"annealed state {label}: {why}; its mu = E_r tau_m/3 is low by the "
                           "arm's share", PlgafitWarning, stacklevel=3)
-            continue
+        return
+
+    def X_of(s: dict) -> float:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ExtrapolationWarning)   # the anneal temperature
-            X_of = {id(s): kinetics.state_of_anneal(s["hours"], s["temperature"]["value"])
-                    for s in [state, *measured]}
-        points = sorted([(0.0, 0.0, 0.0, 0.0)] + [
-            (X_of[id(s)], *_shift(card["thermal"]["Tg"], s["thermal"]["Tg"])) for s in measured])
-        _give_arm(card, state, fits, dry, X_of[id(state)], points)
+            return kinetics.state_of_anneal(s["hours"], s["temperature"]["value"])
+
+    points = sorted([(0.0, 0.0, 0.0, 0.0)] + [
+        (X_of(s), *_shift(card["thermal"]["Tg"], s["thermal"]["Tg"])) for s in measured])
+    for state, fits in need:
+        _give_arm(card, state, fits, dry, X_of(state), points)
 
 
 def _shift(dry: dict, state: dict) -> tuple[float, float, float]:
@@ -108,9 +134,13 @@ def _give_arm(card: dict, state: dict, fits: dict, dry: dict, X: float, points) 
     """τ_s, E_s, η_s and μ of one state from the borrowed Tg shift."""
     from uncertainties import ufloat
 
-    from plgafit.card import quantity
     from plgafit.fitting.tg_shift import moved_by_tg
-    from plgafit.pipeline.sections import _fit_record, _group_from_fit, shear_viscosity_entry
+    from plgafit.pipeline.sections import (
+        _fit_record,
+        _uvalue,
+        relaxation_modulus,
+        shear_viscosity_entry,
+    )
 
     shift, se, spread, where = _interpolated(points, X)
     Tg_dry = ufloat(dry["Tg"][_LOSS]["value"], dry["Tg"][_LOSS]["stderr"] or 0.0)
@@ -119,17 +149,13 @@ def _give_arm(card: dict, state: dict, fits: dict, dry: dict, X: float, points) 
              f"{math.hypot(se, spread):.2g} K {where} (X = {X:.3f}), the dry tau_s law moved "
              "by it with Q_s unchanged, and the dry film's E_s")
     E_s_card = card["viscoelastic"]["E_s"]
-    E_s = ufloat(E_s_card["value"], E_s_card.get("stderr") or float("nan"))
-    E_s_dof = E_s_card.get("dof")
+    E_s, E_s_dof = _uvalue(E_s_card["value"], E_s_card.get("stderr")), E_s_card.get("dof")
     visco = state["viscoelastic"]
-    visco["E_s"] = quantity(E_s.n, "Pa", E_s_card.get("stderr"), E_s_dof)
-    visco["tau_s"] = _group_from_fit(law, "s")
-    visco["eta_s"] = _group_from_fit(law, "Pa s", factor=(E_s, E_s_dof))
+    visco["E_s"] = dict(E_s_card)
+    moved_arm(visco, fits, law, E_s, E_s_dof)
     rel = fits["stress_relaxation"]
-    E_m = ufloat(rel.values["E_m"], rel.stderr.get("E_m") or float("nan"))
-    E_m_dof = rel.statistics["n_temperatures"] - 1
-    visco["mu"] = shear_viscosity_entry(rel, (E_m, E_m_dof), (E_s, law, [(E_s, E_s_dof)]))
+    visco["mu"] = shear_viscosity_entry(rel, relaxation_modulus(rel),
+                                        (E_s, law, [(E_s, E_s_dof)]))
     record = _fit_record(law)
     record["route"] = route
     state.setdefault("fits", {})["tau_s_from_tg_shift"] = record
-    fits["tau_s_from_tg_shift"] = law

@@ -240,8 +240,7 @@ def _piece_operator(x0, s0, piece, fields, signs, single_layer_field: int | None
                 kb = np.stack([(B.T @ k[j].T).T for j in range(2)])
                 out_f[fi][:] += kb @ fields[fi].c
         else:
-            # each point adds to its own target's row: a dense (targets, points) scatter of
-            # the kernel, then one product with the points' basis rows
+            # each point adds to its own target's row
             if contrib_sl is not None:
                 for j in range(2):
                     out_sl[j] += np.bincount(rows, contrib_sl[j].ravel(), minlength=P)

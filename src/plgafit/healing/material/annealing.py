@@ -172,24 +172,22 @@ class AnnealedMaterial:
         if not states:
             raise UsageError("the card holds no annealed states (plgafit card --annealed)")
         kinetics = SolventKinetics.from_card(view)
-        rows = [(0.0, FlowLaw.from_card(view), "unannealed", _tg(view), None)]
+        # (X, law, label, Tg, anneal temperature, card) of each state
+        rows = [(0.0, FlowLaw.from_card(view), "unannealed", _tg(view), None, view)]
         for s in states:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", ExtrapolationWarning)  # the anneal T
                 X = kinetics.state_of_anneal(s.hours, s.temperature)
-            rows.append((X, FlowLaw.from_card(s.card), s.label, _tg(s.card), s.temperature))
-        Xs = sorted(r[0] for r in rows)
-        if any(b - a <= 1e-9 for a, b in itertools.pairwise(Xs)):
+            rows.append((X, FlowLaw.from_card(s.card), s.label, _tg(s.card), s.temperature,
+                         s.card))
+        rows.sort(key=lambda r: r[0])
+        X, laws, labels, Tg, anneal_T, cards = zip(*rows, strict=True)
+        if any(b - a <= 1e-9 for a, b in itertools.pairwise(X)):
             raise UsageError("two states of the card have the same solvent state X: "
                              "their anneals removed the same solvent")
         _check_between(between)
-        cards = [view, *(s.card for s in states)]
-        sd = _StatesSd(tuple(cards[i] for i in sorted(range(len(rows)),
-                                                       key=lambda i: rows[i][0])))
-        rows.sort(key=lambda r: r[0])
-        return cls(kinetics, tuple(Xs), tuple(r[1] for r in rows), tuple(r[2] for r in rows),
-                   tuple(r[3] for r in rows), between=between, monotone=monotone,
-                   anneal_T=tuple(r[4] for r in rows), sd=sd)
+        return cls(kinetics, X, laws, labels, Tg, between=between, monotone=monotone,
+                   anneal_T=anneal_T, sd=_StatesSd(cards))
 
     @property
     def exponent(self) -> float:
@@ -230,16 +228,22 @@ class AnnealedMaterial:
     def ln_rate(self, T, X) -> np.ndarray:
         """ln(γ(X)/μ(T, X)), γ/μ in m/s: γ linear and μ^p linear in X between the states."""
         T, X = np.broadcast_arrays(np.asarray(T, dtype=float), np.asarray(X, dtype=float))
-        shape, T, X = T.shape, T.ravel(), np.clip(X.ravel(), self.X[0], self.X[-1])
-        states = np.asarray(self.X)
-        k = np.clip(np.searchsorted(states, X, side="right") - 1, 0, states.size - 2)
-        w = (X - states[k]) / (states[k + 1] - states[k])
+        shape, T = T.shape, T.ravel()
+        k, w = self.interval(X.ravel())
         ln_mu = self.ln_mu_states(T)                                    # (states, points)
         gamma = np.array([law.gamma for law in self.laws])
         cols = np.arange(T.size)
         ln = ln_mu_between(ln_mu[k, cols], ln_mu[k + 1, cols], w, self.exponent)
         g = gamma[k] + (gamma[k + 1] - gamma[k]) * w
         return (np.log(g) - ln).reshape(shape)
+
+    def interval(self, X) -> tuple[np.ndarray, np.ndarray]:
+        """The interval k between states of each X (clipped to the states' range) and its
+        weight w there, 0 at state k and 1 at state k + 1."""
+        states = np.asarray(self.X)
+        X = np.clip(np.asarray(X, dtype=float), states[0], states[-1])
+        k = np.clip(np.searchsorted(states, X, side="right") - 1, 0, states.size - 2)
+        return k, (X - states[k]) / (states[k + 1] - states[k])
 
     def held(self, which: str) -> _HeldState:
         """The film held at its first (``none``) or last (``full``) state, as a rate law of

@@ -141,9 +141,7 @@ def gap_to_measure(material, history, t_end: float) -> dict | None:
         T = history.temperature(t)
         rate = np.exp(material.ln_rate(T, X))
         ln_mu = material.ln_mu_states(T)
-    states = np.asarray(material.X)
-    k = np.clip(np.searchsorted(states, X, side="right") - 1, 0, states.size - 2)
-    w = (X - states[k]) / (states[k + 1] - states[k])
+    k, w = material.interval(X)
     cols = np.arange(t.size)
     lo, hi = ln_mu[k, cols], ln_mu[k + 1, cols]
     spread = np.abs(ln_mu_between(lo, hi, w, INTERPOLATION_EXPONENTS["mu"])
@@ -153,7 +151,7 @@ def gap_to_measure(material, history, t_end: float) -> dict | None:
     total = float(weight.sum())
     if not total > 0:
         return None
-    per_gap = np.bincount(k, weights=weight, minlength=states.size - 1)
+    per_gap = np.bincount(k, weights=weight, minlength=len(material.X) - 1)
     g = int(np.argmax(per_gap))
     inside = k == g
     order = np.argsort(X[inside])
